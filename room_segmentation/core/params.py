@@ -1,0 +1,314 @@
+"""One parameters object for the whole pipeline, with its constraints declared in one place.
+
+Every constant of Bobkov et al. (ICME 2017) is a field here with the paper's default.  The
+constraints live in ``_PARAMETER_CONSTRAINTS`` (in the spirit of scikit-learn's
+``_parameter_constraints``), so a bad value names itself::
+
+    >>> SegmentationParams(voxel_size=-1.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: voxel_size must be in (0.01, 5.0], got -1.0
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, Mapping
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A closed/open numeric range used as a parameter constraint."""
+
+    kind: type
+    low: float | None
+    high: float | None
+    closed_low: bool = True
+    closed_high: bool = True
+
+    def contains(self, value: Any) -> bool:
+        if isinstance(value, bool):
+            return False
+        if self.kind is int and not (isinstance(value, int) or
+                                     (isinstance(value, float) and value.is_integer())):
+            return False
+        if not isinstance(value, (int, float)) or not math.isfinite(value):
+            return False
+        if self.low is not None:
+            if value < self.low or (value == self.low and not self.closed_low):
+                return False
+        if self.high is not None:
+            if value > self.high or (value == self.high and not self.closed_high):
+                return False
+        return True
+
+    def describe(self) -> str:
+        lo = '-inf' if self.low is None else f'{self.low:g}'
+        hi = 'inf' if self.high is None else f'{self.high:g}'
+        left = '[' if self.closed_low and self.low is not None else '('
+        right = ']' if self.closed_high and self.high is not None else ')'
+        prefix = 'an integer' if self.kind is int else 'a number'
+        return f'{prefix} in {left}{lo}, {hi}{right}'
+
+
+@dataclass(frozen=True)
+class Options:
+    """A parameter constrained to a fixed set of values."""
+
+    values: tuple
+
+    def contains(self, value: Any) -> bool:
+        return value in self.values
+
+    def describe(self) -> str:
+        return 'one of ' + ', '.join(repr(v) for v in self.values)
+
+
+@dataclass(frozen=True)
+class Boolean:
+    """A parameter that must be ``True`` or ``False``."""
+
+    def contains(self, value: Any) -> bool:
+        return isinstance(value, bool)
+
+    def describe(self) -> str:
+        return 'true or false'
+
+
+_PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
+    # 3.1 voxelization
+    'voxel_size': Interval(float, 0.01, 5.0, closed_low=False),
+    'min_points': Interval(int, 1, None),
+    'max_voxels': Interval(int, 1000, None),
+    # 3.1 vertical morphology
+    'morphology_max_run': Interval(int, 0, None),
+    # 3.1 dominant directions (Mixture of Manhattan Frames)
+    'normal_radius': Interval(float, 0.0, 10.0, closed_low=False),
+    'normal_max_nn': Interval(int, 3, 200),
+    'direction_clusters': Interval(int, 2, 32),
+    'direction_min_separation_deg': Interval(float, 1.0, 90.0),
+    'direction_max_samples': Interval(int, 100, None),
+    'horizontal_max_tilt_deg': Interval(float, 0.0, 90.0),
+    # 3.1 interior evidence, Eq. (1), and MRF
+    'w_below': Interval(float, 0.0, None),
+    'w_above': Interval(float, 0.0, None),
+    'w_both_z': Interval(float, 0.0, None),
+    'w_dom1': Interval(float, 0.0, None),
+    'w_dom2': Interval(float, 0.0, None),
+    'mrf_smoothness': Interval(float, 0.0, None),
+    # 3.2 potential field and visibility
+    'anisotropic': Boolean(),
+    'use_visibility': Boolean(),
+    'visibility_targets': Interval(int, 1, 100000),
+    'visibility_range': Interval(float, 0.0, None, closed_low=False),
+    'superpixel_size': Interval(float, 0.0, 10.0, closed_low=False),
+    # 3.3 clustering, Eq. (2)
+    'w_vis': Interval(float, 0.0, None),
+    'w_eucl': Interval(float, 0.0, None),
+    'w_pf': Interval(float, 0.0, None),
+    'clustering': Options(('paper', 'persistence')),
+    'histogram_bins': Interval(int, 8, 4096),
+    'hdbscan_min_cluster_area': Interval(float, 0.0, None, closed_low=False),
+    'hdbscan_min_samples': Interval(int, 1, 200),
+    'neighbourhood_radius': Interval(float, 0.0, None, closed_low=False),
+    'merge_distance': Interval(float, 0.0, None, closed_low=False),
+    'min_room_area': Interval(float, 0.0, None),
+    'saddle_ratio': Interval(float, 0.0, 1.0),
+    'min_persistence': Interval(float, 0.0, None),
+    # 3.4 back to 3D
+    'busy_neighbours': Interval(int, 1, 100),
+    'busy_max_distance': Interval(float, 0.0, None, closed_low=False),
+    # reproducibility
+    'random_seed': Interval(int, 0, 2**32 - 1),
+}
+
+
+@dataclass(frozen=True)
+class SegmentationParams:
+    """All parameters of the pipeline, each with the paper's default where the paper gives one.
+
+    Attributes are grouped by the paper's sections; lengths are in metres, angles in degrees.
+    Construction validates every field against ``_PARAMETER_CONSTRAINTS`` and raises
+    ``ValueError`` naming the parameter and its allowed range.
+    """
+
+    # --- §3.1 voxelization ------------------------------------------------------------------
+    voxel_size: float = 0.18
+    """Voxel edge length [m] (§3.1: "a side length of 18cm")."""
+    min_points: int = 100
+    """Fewest finite input points accepted."""
+    max_voxels: int = 200_000_000
+    """Largest voxel grid accepted (a guard against a stray far-away point) [voxels]."""
+
+    # --- §3.1 vertical morphology -----------------------------------------------------------
+    morphology_max_run: int = 0
+    """Longest busy run [voxels] freed by the busy-free-busy-free-busy pattern; 0 = any."""
+
+    # --- §3.1 dominant directions (Mixture of Manhattan Frames, ref. [13]) -------------------
+    normal_radius: float = 0.5
+    """Neighbourhood radius for normal estimation [m]."""
+    normal_max_nn: int = 30
+    """Most neighbours used per normal."""
+    direction_clusters: int = 8
+    """Axes fitted by spherical k-means on the normals (more than three are allowed)."""
+    direction_min_separation_deg: float = 20.0
+    """dom2 must differ from dom1 by at least this angle [deg]."""
+    direction_max_samples: int = 200_000
+    """Normals sampled for the direction estimate."""
+    horizontal_max_tilt_deg: float = 20.0
+    """A direction is horizontal when within this angle of the horizontal plane [deg]."""
+
+    # --- §3.1 interior evidence, Eq. (1), and MRF -------------------------------------------
+    w_below: float = 0.43
+    """w1 of Eq. (1): busy voxels below along z."""
+    w_above: float = 0.1425
+    """w2 of Eq. (1): busy voxels above along z."""
+    w_both_z: float = 0.1425
+    """w3 of Eq. (1): busy voxels both above and below."""
+    w_dom1: float = 0.1425
+    """w4 of Eq. (1): busy voxels both ways along dom1."""
+    w_dom2: float = 0.1425
+    """w5 of Eq. (1): busy voxels both ways along dom2."""
+    mrf_smoothness: float = 0.6
+    """Potts smoothness term E(l) of the MRF over the 6-neighbourhood (§3.1)."""
+
+    # --- §3.2 anisotropic potential field and visibility ------------------------------------
+    anisotropic: bool = True
+    """Nearest busy voxel searched in the half-space z' >= z (§3.2); False = isotropic PF."""
+    use_visibility: bool = True
+    """Include D_vis of Eq. (3) in the clustering distance."""
+    visibility_targets: int = 512
+    """Number of target stacks the visibility vectors are measured against (see docs)."""
+    visibility_range: float = 20.0
+    """Targets farther than this are counted as not visible [m]."""
+    superpixel_size: float = 0.54
+    """Edge of the square superpixels that share one visibility vector [m]."""
+
+    # --- §3.3 clustering, Eq. (2) -----------------------------------------------------------
+    w_vis: float = 0.3
+    """w_vis of Eq. (2)."""
+    w_eucl: float = 0.6
+    """w_eucl of Eq. (2)."""
+    w_pf: float = 0.1
+    """w_PF of Eq. (2)."""
+    clustering: str = 'paper'
+    """'paper': §3.3 as written; 'persistence': PF merge tree (our extension, see docs)."""
+    histogram_bins: int = 64
+    """Bins of the PF-value histogram whose density peaks give the thresholds (§3.3)."""
+    hdbscan_min_cluster_area: float = 1.0
+    """HDBSCAN min_cluster_size expressed as a floor area [m2]."""
+    hdbscan_min_samples: int = 8
+    """HDBSCAN min_samples."""
+    neighbourhood_radius: float = 0.75
+    """Radius of the sparse neighbourhood graph on which Eq. (2) is evaluated [m]."""
+    merge_distance: float = 3.0
+    """Leftover cells farther than this Eq. (2) path length from every cluster start a new one."""
+    min_room_area: float = 1.0
+    """Rooms smaller than this floor area are merged into their neighbour [m2]."""
+    saddle_ratio: float = 0.75
+    """'persistence' only: two PF peaks are separate rooms when saddle < ratio * lower peak."""
+    min_persistence: float = 0.25
+    """'persistence' only: and when lower peak - saddle exceeds this [m]."""
+
+    # --- §3.4 back to 3D --------------------------------------------------------------------
+    busy_neighbours: int = 10
+    """Each busy voxel takes the majority label of this many nearest labelled free voxels."""
+    busy_max_distance: float = 0.6
+    """A busy voxel farther than this from every labelled free voxel stays unlabelled [m]."""
+
+    random_seed: int = 0
+    """Seed for every random choice (direction sampling, k-means initialisation)."""
+
+    extra: Mapping[str, Any] = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            if f.name == 'extra':
+                continue
+            value = getattr(self, f.name)
+            constraint = _PARAMETER_CONSTRAINTS[f.name]
+            if not constraint.contains(value):
+                raise ValueError(f'{f.name} must be {constraint.describe()}, got {value!r}')
+            if isinstance(constraint, Interval):
+                coerced = constraint.kind(value)
+                object.__setattr__(self, f.name, coerced)
+        if self.w_eucl + self.w_pf + self.w_vis <= 0.0:
+            raise ValueError('w_vis + w_eucl + w_pf must be > 0, got 0')
+        if self.superpixel_size < self.voxel_size:
+            object.__setattr__(self, 'superpixel_size', self.voxel_size)
+
+    # ----------------------------------------------------------------------------------------
+    @classmethod
+    def names(cls) -> list[str]:
+        """Names of all user-settable parameters, in declaration order."""
+        return [f.name for f in fields(cls) if f.name != 'extra']
+
+    @classmethod
+    def describe(cls, name: str) -> str:
+        """The allowed range of parameter ``name`` in words."""
+        return _PARAMETER_CONSTRAINTS[name].describe()
+
+    @classmethod
+    def constraint(cls, name: str) -> Interval | Options | Boolean:
+        """The constraint object of parameter ``name``."""
+        return _PARAMETER_CONSTRAINTS[name]
+
+    def replace(self, **changes: Any) -> 'SegmentationParams':
+        """A copy with ``changes`` applied (validated); unknown names raise ``ValueError``."""
+        unknown = sorted(set(changes) - set(self.names()))
+        if unknown:
+            raise ValueError(f'unknown parameter(s): {", ".join(unknown)}')
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain ``{name: value}`` of every parameter (JSON/YAML friendly)."""
+        return {name: getattr(self, name) for name in self.names()}
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any]) -> 'SegmentationParams':
+        """Build from a flat mapping, rejecting unknown keys by name."""
+        if not isinstance(values, Mapping):
+            raise ValueError('parameters must be a mapping of name: value')
+        return cls().replace(**dict(values))
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> 'SegmentationParams':
+        """Load ``config/room_segmentation.yaml``-style files.
+
+        Both a flat ``name: value`` file and the ROS 2 params-file layout
+        (``<node>: {ros__parameters: {...}}``) are accepted; ROS-only keys listed in
+        ``NODE_ONLY_KEYS`` are ignored here.
+        """
+        import yaml
+
+        path = Path(path)
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise ValueError(f'cannot read parameter file {path}: {exc.strerror}') from None
+        try:
+            data = yaml.safe_load(text) or {}
+        except yaml.YAMLError as exc:
+            raise ValueError(f'parameter file {path} is not valid YAML: {exc}') from None
+        return cls.from_mapping(_flatten_ros_params(data, path))
+
+
+NODE_ONLY_KEYS = frozenset({
+    'input_qos_reliability', 'input_qos_durability', 'input_qos_depth', 'min_interval_s',
+    'use_sim_time', 'publish_markers', 'up_axis',
+})
+"""Keys of config/room_segmentation.yaml that belong to the ROS node, not to the algorithm."""
+
+
+def _flatten_ros_params(data: Any, path: Path) -> dict[str, Any]:
+    if not isinstance(data, dict):
+        raise ValueError(f'parameter file {path} must hold a mapping')
+    # ROS 2 layout: {node_name or '/**': {'ros__parameters': {...}}}
+    for value in data.values():
+        if isinstance(value, dict) and 'ros__parameters' in value:
+            data = value['ros__parameters'] or {}
+            break
+    return {k: v for k, v in data.items() if k not in NODE_ONLY_KEYS}

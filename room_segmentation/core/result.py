@@ -1,0 +1,157 @@
+"""The result objects every consumer (CLI, node, benchmark) reads; nothing downstream re-derives."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .params import SegmentationParams
+
+
+class SegmentationError(ValueError):
+    """The input cannot be segmented (empty, too few points, no interior, no room found).
+
+    The message is one line meant for a user.
+    """
+
+
+@dataclass(frozen=True)
+class VoxelGrid:
+    """An axis-aligned voxel grid spanning the bounding box of the cloud (§3.1).
+
+    Attributes
+    ----------
+    origin : (3,) ndarray [m]
+        Corner (minimum x, y, z) of voxel (0, 0, 0).
+    voxel_size : float [m]
+        Edge length of a voxel.
+    shape : tuple of 3 int
+        Number of voxels along x, y, z.
+    """
+
+    origin: np.ndarray
+    voxel_size: float
+    shape: tuple[int, int, int]
+
+    def centres(self, index: np.ndarray) -> np.ndarray:
+        """Centres [m] of voxels ``index`` : (M, 3) int -> (M, 3) float."""
+        return self.origin + (np.asarray(index, dtype=np.float64) + 0.5) * self.voxel_size
+
+    def cell_centres_xy(self, ij: np.ndarray) -> np.ndarray:
+        """Centres [m] of 2D cells ``ij`` : (M, 2) int -> (M, 2) float."""
+        return self.origin[:2] + (np.asarray(ij, dtype=np.float64) + 0.5) * self.voxel_size
+
+    def cell_of_xy(self, xy: np.ndarray) -> np.ndarray:
+        """2D cell indices (M, 2) int of points ``xy`` : (M, 2) [m]; may lie outside the grid."""
+        return np.floor((np.asarray(xy, dtype=np.float64) - self.origin[:2])
+                        / self.voxel_size).astype(np.int64)
+
+
+@dataclass(frozen=True)
+class Room:
+    """Facts about one segmented room.
+
+    Attributes
+    ----------
+    room_id : int
+        Label used in ``Segmentation.labels`` and ``room_map`` (0, 1, ...).
+    point_count : int
+        Input points labelled with this room.
+    area_m2 : float [m2]
+        Floor area: number of 2D cells of the room times voxel_size**2.
+    centroid : (3,) ndarray [m]
+        Mean of the room's points.
+    bbox_min, bbox_max : (3,) ndarray [m]
+        Axis-aligned bounds of the room's points.
+    """
+
+    room_id: int
+    point_count: int
+    area_m2: float
+    centroid: np.ndarray
+    bbox_min: np.ndarray
+    bbox_max: np.ndarray
+
+    def to_dict(self) -> dict:
+        return {
+            'id': int(self.room_id),
+            'point_count': int(self.point_count),
+            'area_m2': round(float(self.area_m2), 4),
+            'centroid': [round(float(v), 4) for v in self.centroid],
+            'bbox_min': [round(float(v), 4) for v in self.bbox_min],
+            'bbox_max': [round(float(v), 4) for v in self.bbox_max],
+        }
+
+
+@dataclass(frozen=True)
+class StageReport:
+    """Wall time [s] and peak resident memory [bytes] of one pipeline stage."""
+
+    name: str
+    seconds: float
+    peak_rss_bytes: int
+
+
+@dataclass
+class Segmentation:
+    """Everything the pipeline produced.
+
+    Attributes
+    ----------
+    labels : (N,) int32
+        Room id per input point, in input order; -1 = in no room (outside the interior or a
+        non-finite input point).
+    grid : VoxelGrid
+        The voxel grid of §3.1; 2D maps use its x/y cells.
+    pf_map : (nx, ny) float32 [m]
+        2D potential-field map: maximum anisotropic PF over each vertical stack (§3.2);
+        NaN where the stack has no interior free voxel.
+    room_map : (nx, ny) int32
+        Room id per 2D cell, -1 outside.
+    rooms : list of Room
+        One entry per room id, sorted by id.
+    dominant_directions : (2, 3) float
+        Unit vectors dom1, dom2 used for enclosure (§3.1).
+    interior_mask : (nx, ny, nz) bool
+        Interior free voxels after the MRF (§3.1).
+    busy : (nx, ny, nz) bool
+        Busy voxels after vertical morphology.
+    potential_field : (nx, ny, nz) float32 [m]
+        Anisotropic PF per voxel; NaN outside the interior.
+    stages : list of StageReport
+        Timings and peak memory, in pipeline order.
+    params : SegmentationParams
+        Parameters used.
+    """
+
+    labels: np.ndarray
+    grid: VoxelGrid
+    pf_map: np.ndarray
+    room_map: np.ndarray
+    rooms: list[Room]
+    dominant_directions: np.ndarray
+    interior_mask: np.ndarray
+    busy: np.ndarray
+    potential_field: np.ndarray
+    stages: list[StageReport] = field(default_factory=list)
+    params: SegmentationParams = field(default_factory=SegmentationParams)
+
+    @property
+    def n_rooms(self) -> int:
+        return len(self.rooms)
+
+    def room_at(self, xy: np.ndarray) -> np.ndarray:
+        """Room id of each query point ``xy`` : (M, 2) [m] (-1 outside the map or any room)."""
+        ij = self.grid.cell_of_xy(np.atleast_2d(xy))
+        nx, ny = self.room_map.shape
+        inside = (ij[:, 0] >= 0) & (ij[:, 0] < nx) & (ij[:, 1] >= 0) & (ij[:, 1] < ny)
+        out = np.full(len(ij), -1, dtype=np.int32)
+        out[inside] = self.room_map[ij[inside, 0], ij[inside, 1]]
+        return out
+
+    def room_by_id(self, room_id: int) -> Room | None:
+        for room in self.rooms:
+            if room.room_id == room_id:
+                return room
+        return None
