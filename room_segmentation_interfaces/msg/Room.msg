@@ -1,0 +1,17 @@
+# Facts about one segmented room (Bobkov et al., ICME 2017), in the frame of the input cloud.
+
+# Room id as used in rooms/cloud (field room_id) and rooms/room_map; 0, 1, ...
+int32 room_id
+
+# Floor area: number of 2D map cells of the room times resolution^2 [m^2].
+float64 area_m2
+
+# Mean of the room's points [m].
+geometry_msgs/Point centroid
+
+# Number of input points labelled with this room.
+uint32 point_count
+
+# Axis-aligned bounds of the room's points [m].
+geometry_msgs/Point bbox_min
+geometry_msgs/Point bbox_max
