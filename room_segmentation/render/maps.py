@@ -78,9 +78,20 @@ def _map_and_grid(source: Any, attribute: str, origin: Any, voxel_size: float | 
     return array, xy, float(voxel_size)
 
 
-def _extent(shape: tuple[int, ...], origin: np.ndarray, s: float) -> tuple[float, ...]:
-    return (float(origin[0]), float(origin[0] + shape[0] * s),
-            float(origin[1]), float(origin[1] + shape[1] * s))
+def _view(mask: np.ndarray, margin: int = 3) -> tuple[slice, slice]:
+    """Cells to show: the bounding box of ``mask`` (nx, ny) widened by ``margin`` cells."""
+    if not mask.any():
+        return slice(0, mask.shape[0]), slice(0, mask.shape[1])
+    i = np.flatnonzero(mask.any(axis=1))
+    j = np.flatnonzero(mask.any(axis=0))
+    return (slice(max(i[0] - margin, 0), min(i[-1] + 1 + margin, mask.shape[0])),
+            slice(max(j[0] - margin, 0), min(j[-1] + 1 + margin, mask.shape[1])))
+
+
+def _extent(view: tuple[slice, slice], origin: np.ndarray, s: float) -> tuple[float, ...]:
+    """``x_min, x_max, y_min, y_max`` [m] of the cells in ``view``."""
+    return (float(origin[0] + view[0].start * s), float(origin[0] + view[0].stop * s),
+            float(origin[1] + view[1].start * s), float(origin[1] + view[1].stop * s))
 
 
 def _figure(size_px: tuple[int, int], dpi: int):
@@ -120,7 +131,8 @@ def render_pf_map(source: Any, path: str | Path, *, origin: Any = None,
 
     Each cell shows the maximum anisotropic PF value of its vertical stack with the jet
     colour map (dark blue = low, red = high); cells without interior free space (NaN) are
-    white.  A colour bar gives the PF value in metres.
+    white.  A colour bar gives the PF value in metres.  The view is cropped to the finite
+    cells plus a margin of three cells.
 
     Parameters
     ----------
@@ -148,11 +160,13 @@ def render_pf_map(source: Any, path: str | Path, *, origin: Any = None,
     pf_map = np.asarray(pf_map, dtype=np.float64)
     finite = np.isfinite(pf_map)
     vmax = float(pf_map[finite].max()) if finite.any() else 1.0
-    extent = _extent(pf_map.shape, xy, s)
+    view = _view(finite)
+    extent = _extent(view, xy, s)
     fig = _figure(size_px, dpi)
     ax = _map_axes(fig, title or 'PF map: maximum anisotropic PF per vertical stack')
     cmap = _jet()
-    image = ax.imshow(np.where(finite, pf_map, np.nan).T, origin='lower', extent=extent,
+    shown = np.where(finite, pf_map, np.nan)[view]
+    image = ax.imshow(shown.T, origin='lower', extent=extent,
                       cmap=cmap, vmin=0.0, vmax=max(vmax, 1e-6), interpolation='nearest')
     cax = make_axes_locatable(ax).append_axes('right', size='4%', pad=0.15)
     bar = fig.colorbar(image, cax=cax)
@@ -268,10 +282,11 @@ def render_room_map(source: Any, path: str | Path, *, origin: Any = None,
     if hasattr(source, 'pf_map'):
         interior = np.isfinite(np.asarray(source.pf_map, dtype=np.float64))
     cells = room_label_cells(room_map)
-    extent = _extent(room_map.shape, xy, s)
+    view = _view((room_map >= 0) | (False if interior is None else interior))
+    extent = _extent(view, xy, s)
     fig = _figure(size_px, dpi)
     ax = _map_axes(fig, title or f'rooms: {len(cells)}')
-    ax.imshow(room_map_rgb(room_map, interior).transpose(1, 0, 2), origin='lower',
+    ax.imshow(room_map_rgb(room_map, interior)[view].transpose(1, 0, 2), origin='lower',
               extent=extent, interpolation='nearest')
     outline = [patheffects.withStroke(linewidth=3, foreground='white')]
     for room_id, (i, j) in cells.items():
