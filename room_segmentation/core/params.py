@@ -13,8 +13,8 @@ constraints live in ``_PARAMETER_CONSTRAINTS`` (in the spirit of scikit-learn's
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field, fields
+import math
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -99,6 +99,7 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     'w_dom1': Interval(float, 0.0, None),
     'w_dom2': Interval(float, 0.0, None),
     'mrf_smoothness': Interval(float, 0.0, None),
+    'hole_closing_radius': Interval(float, 0.0, 10.0),
     # 3.2 potential field and visibility
     'anisotropic': Boolean(),
     'use_visibility': Boolean(),
@@ -174,6 +175,8 @@ class SegmentationParams:
     """w5 of Eq. (1): busy voxels both ways along dom2."""
     mrf_smoothness: float = 0.6
     """Potts smoothness term E(l) of the MRF over the 6-neighbourhood (§3.1)."""
+    hole_closing_radius: float = 0.54
+    """Holes in floor/ceiling narrower than ~2x this are closed before Eq. (1) [m]; 0 = paper."""
 
     # --- §3.2 anisotropic potential field and visibility ------------------------------------
     anisotropic: bool = True

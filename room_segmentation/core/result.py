@@ -1,4 +1,4 @@
-"""The result objects every consumer (CLI, node, benchmark) reads; nothing downstream re-derives."""
+"""The result objects every consumer (CLI, node, benchmark) reads; none re-derives them."""
 
 from __future__ import annotations
 

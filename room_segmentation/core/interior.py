@@ -1,0 +1,200 @@
+"""§3.1 Interior vs exterior free space: enclosure evidence, Eq. (1), and the MRF min-cut."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+
+def busy_below_above(busy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Whether some busy voxel lies strictly below / above each voxel in its stack.
+
+    Parameters
+    ----------
+    busy : (nx, ny, nz) bool ndarray
+
+    Returns
+    -------
+    below, above : (nx, ny, nz) bool ndarray
+        The indicators 1(z-) and 1(z+) of Eq. (1).
+    """
+    below = np.zeros_like(busy)
+    below[:, :, 1:] = np.logical_or.accumulate(busy, axis=2)[:, :, :-1]
+    above = np.zeros_like(busy)
+    above[:, :, :-1] = np.logical_or.accumulate(busy[:, :, ::-1], axis=2)[:, :, ::-1][:, :, 1:]
+    return below, above
+
+
+def _shift_y(a: np.ndarray, delta: int) -> np.ndarray:
+    """``out[y] = a[y + delta]`` along axis 0 of a (ny, nz) slice, False past the border."""
+    if delta == 0:
+        return a
+    out = np.zeros_like(a)
+    if delta > 0:
+        out[:-delta] = a[delta:]
+    else:
+        out[-delta:] = a[:delta]
+    return out
+
+
+def _march_primary_x(busy: np.ndarray, slope: float, step: int) -> np.ndarray:
+    """Ray hits along a direction whose x component dominates (|dy/dx| <= 1).
+
+    The digital ray through voxel (x, y) moves to x + step and to y + round(slope*(x+step)) -
+    round(slope*x); when y changes, the voxel beside it is checked too, so the ray is
+    4-connected and cannot slip between the voxels of a diagonal one-voxel wall.
+    """
+    nx = busy.shape[0]
+    hit = np.zeros_like(busy)
+    offsets = np.round(slope * np.arange(nx)).astype(np.int64)
+    xs = range(nx - 1, -1, -1) if step > 0 else range(nx)
+    prev = None
+    for x in xs:
+        if prev is None:
+            hit[x] = False
+        else:
+            delta = int(offsets[prev] - offsets[x])
+            nxt = _shift_y(hit[prev] | busy[prev], delta)
+            if delta != 0:
+                nxt = nxt | _shift_y(busy[x], delta)
+            hit[x] = nxt
+        prev = x
+    return hit
+
+
+def busy_along(busy: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """Whether a busy voxel lies along ``direction`` (strictly beyond each voxel).
+
+    Parameters
+    ----------
+    busy : (nx, ny, nz) bool ndarray
+    direction : (3,) float
+        Horizontal direction (its z component is ignored); need not be axis-aligned.
+
+    Returns
+    -------
+    (nx, ny, nz) bool ndarray
+        True where marching from the voxel along ``direction`` through the grid meets a busy
+        voxel before leaving the grid.
+    """
+    dx, dy = float(direction[0]), float(direction[1])
+    if abs(dx) >= abs(dy):
+        return _march_primary_x(busy, dy / dx, 1 if dx > 0 else -1)
+    swapped = np.ascontiguousarray(busy.transpose(1, 0, 2))
+    hit = _march_primary_x(swapped, dx / dy, 1 if dy > 0 else -1)
+    return hit.transpose(1, 0, 2)
+
+
+def close_holes(indicator: np.ndarray, iterations: int) -> np.ndarray:
+    """Fill holes in each horizontal layer of an indicator by a binary closing.
+
+    Scans leave holes in floors and ceilings (shadows behind furniture, sparse far ranges);
+    the paper notes the method suffers there (§4.2, "very sparse point cloud data with
+    multiple holes ... can be mitigated by extending the criteria of the interior space").
+    A closing fills holes narrower than about twice ``iterations`` voxels without growing the
+    indicator past its outer boundary.
+
+    Parameters
+    ----------
+    indicator : (nx, ny, nz) bool ndarray
+    iterations : int
+        Radius of the closing in voxels; 0 returns the input.
+
+    Returns
+    -------
+    (nx, ny, nz) bool ndarray
+    """
+    if iterations <= 0:
+        return indicator
+    structure = np.zeros((3, 3, 3), dtype=bool)
+    structure[:, :, 1] = True
+    closed = ndimage.binary_closing(indicator, structure=structure, iterations=iterations,
+                                    border_value=0)
+    return indicator | closed
+
+
+def enclosure_evidence(busy: np.ndarray, directions: np.ndarray, weights,
+                       hole_closing: int = 0) -> np.ndarray:
+    """Evidence E(v) of Eq. (1) that a free voxel is enclosed, i.e. interior.
+
+    ``E = w1 1(z-) + w2 1(z+) + w3 1(z) + w4 1(dom1) + w5 1(dom2)``, where 1(z) means busy both
+    below and above, and 1(dom_i) busy voxels both ways along dom_i.
+
+    Parameters
+    ----------
+    busy : (nx, ny, nz) bool ndarray
+        Busy voxels after the vertical morphology.
+    directions : (2, 3) float ndarray
+        dom1 and dom2.
+    weights : sequence of 5 float
+        w1..w5 (paper: 0.43, 0.1425, 0.1425, 0.1425, 0.1425).
+    hole_closing : int
+        Radius [voxels] of the per-layer closing applied to 1(z-) and 1(z+), see
+        :func:`close_holes`; 0 = the paper's indicators exactly.
+
+    Returns
+    -------
+    (nx, ny, nz) float32 ndarray
+        E(v) for free voxels divided by the sum of the weights (1 with the paper's values), so
+        it lies in [0, 1]; 0 for busy voxels.
+    """
+    w1, w2, w3, w4, w5 = weights
+    below, above = busy_below_above(busy)
+    below = close_holes(below, hole_closing)
+    above = close_holes(above, hole_closing)
+    evidence = (w1 * below + w2 * above + w3 * (below & above)).astype(np.float32)
+    for w, d in ((w4, directions[0]), (w5, directions[1])):
+        both = busy_along(busy, d) & busy_along(busy, -np.asarray(d))
+        evidence += np.float32(w) * both
+    total = float(sum(weights))
+    if total > 0:
+        evidence /= np.float32(total)
+    evidence[busy] = 0.0
+    return evidence
+
+
+def interior_min_cut(evidence: np.ndarray, free: np.ndarray, smoothness: float) -> np.ndarray:
+    """Label free voxels interior/exterior with a Potts MRF solved by min-cut (§3.1).
+
+    Data term: labelling a free voxel exterior costs E(v), interior costs 1 - E(v) (E is
+    normalised to [0, 1] by the sum of the weights). Smoothness: ``smoothness`` for every
+    6-neighbour pair of free voxels with different labels. Solved exactly with the
+    Boykov-Kolmogorov max-flow of PyMaxflow (ref. [15]).
+
+    Parameters
+    ----------
+    evidence : (nx, ny, nz) float ndarray
+        E(v) in [0, 1].
+    free : (nx, ny, nz) bool ndarray
+        Free voxels (graph nodes); busy voxels take no part.
+    smoothness : float
+        Potts weight E(l) (paper: 0.6).
+
+    Returns
+    -------
+    (nx, ny, nz) bool ndarray
+        Interior free voxels.
+    """
+    import maxflow
+
+    graph = maxflow.Graph[float]()
+    nodes = graph.add_grid_nodes(free.shape)
+    for axis in range(3):
+        pair = np.zeros_like(free)
+        sl_a = [slice(None)] * 3
+        sl_b = [slice(None)] * 3
+        sl_a[axis] = slice(0, -1)
+        sl_b[axis] = slice(1, None)
+        pair[tuple(sl_a)] = free[tuple(sl_a)] & free[tuple(sl_b)]
+        structure = np.zeros((3, 3, 3))
+        idx = [1, 1, 1]
+        idx[axis] = 2
+        structure[tuple(idx)] = 1.0
+        graph.add_grid_edges(nodes, weights=pair * smoothness, structure=structure,
+                             symmetric=True)
+    e = np.where(free, np.clip(evidence, 0.0, 1.0), 0.0)
+    # source side = interior: cutting the source edge (cost e) makes a voxel exterior
+    graph.add_grid_tedges(nodes, e, np.where(free, 1.0 - e, 0.0))
+    graph.maxflow()
+    exterior = graph.get_grid_segments(nodes)
+    return free & ~exterior

@@ -1,0 +1,206 @@
+"""The whole method of Bobkov et al. (ICME 2017), Fig. 2 (a)-(f), stage by stage."""
+
+from __future__ import annotations
+
+from contextlib import contextmanager
+import os
+import threading
+import time
+from typing import Callable
+
+import numpy as np
+
+from . import (
+    clustering,
+    directions,
+    free_space,
+    interior,
+    labeling,
+    potential_field,
+    visibility,
+    voxel_grid,
+)
+from .params import SegmentationParams
+from .result import Room, Segmentation, SegmentationError, StageReport
+
+
+def _rss_bytes() -> int:
+    try:
+        with open('/proc/self/statm') as fh:
+            return int(fh.read().split()[1]) * os.sysconf('SC_PAGE_SIZE')
+    except (OSError, ValueError, IndexError):
+        import resource
+
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
+class StageProfiler:
+    """Wall time and peak resident memory of each stage (sampled every 10 ms)."""
+
+    def __init__(self, progress: Callable[[str], None] | None = None):
+        self.stages: list[StageReport] = []
+        self._progress = progress
+
+    @contextmanager
+    def stage(self, name: str):
+        peak = [_rss_bytes()]
+        done = threading.Event()
+
+        def sample():
+            while not done.wait(0.01):
+                peak[0] = max(peak[0], _rss_bytes())
+
+        sampler = threading.Thread(target=sample, daemon=True)
+        sampler.start()
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            seconds = time.perf_counter() - t0
+            done.set()
+            sampler.join()
+            peak[0] = max(peak[0], _rss_bytes())
+            self.stages.append(StageReport(name, seconds, peak[0]))
+            if self._progress is not None:
+                self._progress(f'{name}: {seconds:.2f} s, peak {peak[0] / 2**20:.0f} MiB')
+
+
+def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
+                  progress: Callable[[str], None] | None = None) -> Segmentation:
+    """Segment an indoor point cloud into rooms.
+
+    Parameters
+    ----------
+    points : (N, 3) array_like [m]
+        The cloud, z up. Non-finite rows are allowed and get label -1.
+    params : SegmentationParams, optional
+        Defaults to the paper's values.
+    progress : callable, optional
+        Called with one line per finished stage.
+
+    Returns
+    -------
+    Segmentation
+
+    Raises
+    ------
+    SegmentationError
+        Empty, too small or all-NaN input, or no interior space / no room found.
+    """
+    params = params or SegmentationParams()
+    prof = StageProfiler(progress)
+    rng = np.random.default_rng(params.random_seed)
+    s = params.voxel_size
+
+    with prof.stage('voxelization'):
+        pts, keep = voxel_grid.finite_points(points)
+        if len(pts) == 0:
+            raise SegmentationError('the cloud has no finite points'
+                                    if len(keep) else 'the cloud is empty')
+        if len(pts) < params.min_points:
+            raise SegmentationError(f'the cloud has {len(pts)} finite points; at least '
+                                    f'min_points={params.min_points} are needed')
+        grid = voxel_grid.make_grid(pts, s, params.max_voxels)
+        if min(grid.shape) < 3:
+            raise SegmentationError('the cloud is flat: it spans fewer than 3 voxels along '
+                                    'some axis, so no room volume can be enclosed')
+        point_voxel = voxel_grid.voxel_indices(grid, pts)
+        occupied = voxel_grid.occupancy(grid, point_voxel)
+
+    with prof.stage('vertical_morphology'):
+        busy = free_space.vertical_morphology(occupied, params.morphology_max_run)
+
+    with prof.stage('dominant_directions'):
+        dom = directions.estimate_dominant_directions(pts, params, rng)
+
+    with prof.stage('interior'):
+        evidence = interior.enclosure_evidence(
+            busy, dom, (params.w_below, params.w_above, params.w_both_z, params.w_dom1,
+                        params.w_dom2),
+            hole_closing=int(round(params.hole_closing_radius / s)))
+        interior_mask = interior.interior_min_cut(evidence, ~busy, params.mrf_smoothness)
+        del evidence
+        if not interior_mask.any():
+            raise SegmentationError('no interior free space found: the cloud does not '
+                                    'enclose any volume (is it a single scan of a facade?)')
+
+    with prof.stage('potential_field'):
+        if params.anisotropic:
+            pf3d = potential_field.anisotropic_potential_field(busy, interior_mask, s)
+        else:
+            pf3d = potential_field.isotropic_potential_field(busy, interior_mask, s)
+        pf_map = potential_field.pf_map_2d(pf3d)
+
+    with prof.stage('visibility'):
+        cells, top_z = visibility.top_free_voxels(interior_mask)
+        block = max(1, int(round(params.superpixel_size / s)))
+        superpixel = visibility.superpixels(cells, block)
+        cell_pf = pf_map[cells[:, 0], cells[:, 1]].astype(np.float64)
+        vis = None
+        if params.use_visibility and params.w_vis > 0:
+            vis = _superpixel_visibility(busy, grid, cells, top_z, superpixel, cell_pf,
+                                         params, rng)
+
+    with prof.stage('clustering'):
+        feat = clustering.CellFeatures(cells=cells, xy=grid.cell_centres_xy(cells), pf=cell_pf,
+                                       superpixel=superpixel, visibility=vis)
+        cell_labels = clustering.cluster_cells(feat, params)
+        room_map = np.full(grid.shape[:2], -1, dtype=np.int32)
+        room_map[cells[:, 0], cells[:, 1]] = cell_labels
+        if not (cell_labels >= 0).any():
+            raise SegmentationError('no room found')
+
+    with prof.stage('labeling'):
+        stack_labels = np.broadcast_to(room_map[:, :, None], grid.shape)
+        voxel_labels = np.where(occupied | interior_mask, stack_labels, -1).astype(np.int32)
+        walls = occupied & (voxel_labels < 0)
+        voxel_labels = labeling.label_busy_voxels(voxel_labels, walls, s,
+                                                  params.busy_neighbours,
+                                                  params.busy_max_distance)
+        labels = np.full(len(keep), -1, dtype=np.int32)
+        labels[keep] = labeling.label_points(voxel_labels, point_voxel)
+        rooms = _room_facts(pts, labels[keep], room_map, s)
+
+    return Segmentation(labels=labels, grid=grid, pf_map=pf_map, room_map=room_map,
+                        rooms=rooms, dominant_directions=dom, interior_mask=interior_mask,
+                        busy=busy, potential_field=pf3d, stages=prof.stages, params=params)
+
+
+def _superpixel_visibility(busy, grid, cells, top_z, superpixel, cell_pf, params, rng):
+    """Visibility vectors (S, T) of the superpixels' representatives against sampled targets.
+
+    The representative of a superpixel is the top free voxel of its highest-PF cell (the top
+    free voxel is the paper's choice, §3.2); targets are representatives chosen by
+    farthest-point sampling.
+    """
+    n_sp = int(superpixel.max()) + 1
+    order = np.lexsort((-cell_pf, superpixel))
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = superpixel[order][1:] != superpixel[order][:-1]
+    rep = order[first]                      # one cell per superpixel, by superpixel id
+    rep_vox = np.column_stack([cells[rep], top_z[rep]])
+    rep_xy = grid.cell_centres_xy(cells[rep])
+    targets = visibility.farthest_point_targets(rep_xy, params.visibility_targets, rng)
+    vis = visibility.visibility_vectors(busy, grid.origin, grid.voxel_size, rep_vox,
+                                        rep_vox[targets], params.visibility_range)
+    assert vis.shape == (n_sp, len(targets))
+    return vis
+
+
+def _room_facts(points: np.ndarray, labels: np.ndarray, room_map: np.ndarray,
+                voxel_size: float) -> list[Room]:
+    """Per-room point count, floor area, centroid and bounds."""
+    ids = np.unique(room_map[room_map >= 0])
+    area = np.bincount(room_map[room_map >= 0], minlength=int(ids.max()) + 1 if len(ids) else 0)
+    rooms = []
+    for rid in ids:
+        sel = labels == rid
+        if sel.any():
+            p = points[sel]
+            centroid, lo, hi = p.mean(axis=0), p.min(axis=0), p.max(axis=0)
+        else:
+            centroid = lo = hi = np.full(3, np.nan)
+        rooms.append(Room(room_id=int(rid), point_count=int(sel.sum()),
+                          area_m2=float(area[rid]) * voxel_size ** 2, centroid=centroid,
+                          bbox_min=lo, bbox_max=hi))
+    return rooms

@@ -1,0 +1,178 @@
+"""§3.2 Visibility between the highest free voxels of the stacks, and D_vis of Eq. (3).
+
+The paper compares every voxel's visibility vector with every other's. On a real floor that is
+tens of thousands of stacks, so an all-pairs cast (N^2 rays, an N x N matrix) is out of the
+question. We keep the definition and make it near-linear in two ways (see docs/method.md):
+
+* superpixels: the interior cells are cut into connected pieces of at most
+  ``superpixel_size`` x ``superpixel_size`` metres; all cells of a piece share the visibility
+  vector of its representative (the top free voxel of its highest-PF cell);
+* sampled targets: V_i(p) is measured against ``visibility_targets`` targets spread evenly over
+  the interior by farthest-point sampling, not against every voxel; targets farther than
+  ``visibility_range`` count as not visible.
+
+Cost: (#superpixels) x (#targets in range) rays of at most range / (s/2) samples each, chunked
+so that memory stays bounded.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import csgraph
+
+from .cells import neighbour_pairs, symmetric_graph
+
+
+def top_free_voxels(interior: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The highest interior free voxel of every stack (§3.2).
+
+    Parameters
+    ----------
+    interior : (nx, ny, nz) bool ndarray
+
+    Returns
+    -------
+    cells : (C, 2) int64 ndarray
+        (i, j) of the stacks that hold interior voxels, in C order.
+    top_z : (C,) int64 ndarray
+        z index of the highest interior voxel of each of those stacks.
+    """
+    nz = interior.shape[2]
+    has = interior.any(axis=2)
+    top = nz - 1 - np.argmax(interior[:, :, ::-1], axis=2)
+    cells = np.argwhere(has)
+    return cells, top[has]
+
+
+def superpixels(cells: np.ndarray, block: int) -> np.ndarray:
+    """Cut 2D cells into connected pieces that each fit in a ``block`` x ``block`` square.
+
+    Parameters
+    ----------
+    cells : (C, 2) int ndarray
+        Cell indices (i, j), unique.
+    block : int
+        Square side in cells.
+
+    Returns
+    -------
+    (C,) int64 ndarray
+        Superpixel id per cell, 0..S-1. Cells of one superpixel are 4-connected inside one
+        block, so a piece never straddles a wall.
+    """
+    if len(cells) == 0:
+        return np.zeros(0, dtype=np.int64)
+    a, b = neighbour_pairs(cells, ((1, 0), (0, 1)))
+    blk = cells // block
+    same = (blk[a] == blk[b]).all(axis=1)
+    graph = symmetric_graph(len(cells), a[same], b[same], np.ones(int(same.sum())))
+    _, labels = csgraph.connected_components(graph, directed=False)
+    return labels.astype(np.int64)
+
+
+def farthest_point_targets(xy: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
+    """Indices of ``count`` points of ``xy`` spread evenly by farthest-point sampling.
+
+    Parameters
+    ----------
+    xy : (S, 2) float ndarray [m]
+    count : int
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    (min(count, S),) int64 ndarray
+    """
+    n = len(xy)
+    count = min(count, n)
+    chosen = np.empty(count, dtype=np.int64)
+    chosen[0] = rng.integers(n)
+    dist = np.linalg.norm(xy - xy[chosen[0]], axis=1)
+    for k in range(1, count):
+        chosen[k] = int(np.argmax(dist))
+        np.minimum(dist, np.linalg.norm(xy - xy[chosen[k]], axis=1), out=dist)
+    return chosen
+
+
+def visibility_vectors(busy: np.ndarray, origin: np.ndarray, voxel_size: float,
+                       sources: np.ndarray, targets: np.ndarray, max_range: float,
+                       chunk_samples: int = 4_000_000) -> np.ndarray:
+    """V_i(p) of Eq. (3): whether target i is visible from source p.
+
+    A target is visible when no busy voxel lies on the 3D segment between the two voxel
+    centres (§3.2), sampled every half voxel, and it is within ``max_range``.
+
+    Parameters
+    ----------
+    busy : (nx, ny, nz) bool ndarray
+    origin : (3,) float ndarray [m]
+        Grid origin (unused by the index arithmetic; kept for clarity of units).
+    voxel_size : float [m]
+    sources : (S, 3) int ndarray
+        Voxel indices of the sources.
+    targets : (T, 3) int ndarray
+        Voxel indices of the targets.
+    max_range : float [m]
+
+    Returns
+    -------
+    (S, T) bool ndarray
+    """
+    del origin
+    shape = np.asarray(busy.shape)
+    flat = busy.ravel()
+    src = sources.astype(np.float64) + 0.5
+    tgt = targets.astype(np.float64) + 0.5
+    vis = np.zeros((len(src), len(tgt)), dtype=bool)
+    range_vox = max_range / voxel_size
+    # pairs in range
+    d = np.linalg.norm(src[:, None, :2] - tgt[None, :, :2], axis=2)
+    pi, ti = np.nonzero(d <= range_vox)
+    if len(pi) == 0:
+        return vis
+    seg = tgt[ti] - src[pi]
+    length = np.linalg.norm(seg, axis=1)
+    n_samples = np.maximum(np.ceil(length * 2.0).astype(np.int64) - 1, 0)
+    order = np.argsort(n_samples, kind='stable')
+    pi, ti, seg, n_samples = pi[order], ti[order], seg[order], n_samples[order]
+    start = 0
+    while start < len(pi):
+        # pairs are sorted by length: the chunk's last pair is its longest
+        cost = np.arange(1, len(pi) - start + 1) * np.maximum(n_samples[start:], 1)
+        stop = start + max(1, int(np.searchsorted(cost, chunk_samples, side='right')))
+        sl = slice(start, stop)
+        m = int(n_samples[stop - 1])
+        if m == 0:
+            vis[pi[sl], ti[sl]] = True
+        else:
+            steps = np.arange(1, m + 1, dtype=np.float64)[None, :]
+            t = steps / (n_samples[sl, None] + 1.0)
+            valid = steps <= n_samples[sl, None]
+            p = src[pi[sl], None, :] + t[:, :, None] * seg[sl, None, :]
+            ijk = np.floor(p).astype(np.int64)
+            np.clip(ijk, 0, shape - 1, out=ijk)
+            lin = (ijk[..., 0] * shape[1] + ijk[..., 1]) * shape[2] + ijk[..., 2]
+            blocked = (flat[lin] & valid).any(axis=1)
+            vis[pi[sl], ti[sl]] = ~blocked
+        start = stop
+    return vis
+
+
+def visibility_distance(va: np.ndarray, vb: np.ndarray) -> np.ndarray:
+    """D_vis of Eq. (3): normalised Hamming distance of visibility vectors.
+
+    ``D_vis(p, q) = hamming(V(p), V(q)) / (sum_i V_i(p) + sum_i V_i(q))``, 0 when neither
+    sees anything.
+
+    Parameters
+    ----------
+    va, vb : (M, T) bool ndarray
+        Visibility vectors of M pairs (p, q).
+
+    Returns
+    -------
+    (M,) float64 ndarray in [0, 1]
+    """
+    ham = np.count_nonzero(va != vb, axis=1).astype(np.float64)
+    tot = va.sum(axis=1) + vb.sum(axis=1)
+    return np.divide(ham, tot, out=np.zeros_like(ham), where=tot > 0)
