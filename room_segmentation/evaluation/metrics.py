@@ -1,0 +1,271 @@
+"""Room-segmentation metrics over floor area (2D cells) and over points.
+
+All floor-area metrics compare two label rasters on the same grid: a ground-truth raster ``gt``
+(room id per cell, -1 = no room) and a predicted raster ``pred`` (segment id per cell, -1 = no
+segment).  Cells are counted only inside the *evaluation domain*, by default the ground-truth
+room cells (``gt >= 0``): wall, outside and unknown cells belong to no ground-truth room, and a
+predicted segment is not charged for covering them.  Before any metric, ground-truth rooms and
+predicted segments of at most ``min_region_cells`` cells are dropped (ipa_room_segmentation and
+ROSE2 drop regions of <= 100 px at 0.05 m, i.e. 0.25 m2).
+
+Notation: ``R_i`` the cells of ground-truth room i, ``S_j`` the cells of predicted segment j
+(inside the domain), ``O_ij = |R_i & S_j|``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+IOU_CORRECT = 0.5
+"""A ground-truth room is correct iff some segment has IoU > IOU_CORRECT with it."""
+
+
+@dataclass
+class FloorMetrics:
+    """The field's metrics for one map (percentages in [0, 100]).
+
+    Attributes
+    ----------
+    n_gt_rooms : int
+        Ground-truth rooms after dropping small ones.
+    n_pred_rooms : int
+        Predicted segments (inside the domain) after dropping small ones.
+    room_errors : int
+        Ground-truth rooms with no segment of IoU > 0.5 (the paper's "incorrectly labelled
+        rooms", Table 1, made objective).
+    room_error_rate : float [%]
+        ``100 * room_errors / n_gt_rooms``.
+    precision_micro : float [%]
+        Mean over segments j of ``max_i O_ij / |S_j|`` (ipa / ROSE2 "precision micro").
+    precision_macro : float [%]
+        ``sum_j max_i O_ij / sum_j |S_j|``.
+    recall_micro : float [%]
+        Mean over ground-truth rooms i of ``max_j O_ij / |R_i|``.
+    recall_macro : float [%]
+        ``sum_i max_j O_ij / sum_i |R_i|``.
+    iou_mean_gt : float [%]
+        Mean over ground-truth rooms i of ``max_j O_ij / |R_i | S_j|`` (ROSE2 "iou mean gt").
+    ari : float or None
+        Adjusted Rand index over points (see :func:`adjusted_rand_index`), if computed.
+    best_iou : list of float
+        Best IoU per ground-truth room, in ground-truth id order.
+    """
+
+    n_gt_rooms: int
+    n_pred_rooms: int
+    room_errors: int
+    room_error_rate: float
+    precision_micro: float
+    precision_macro: float
+    recall_micro: float
+    recall_macro: float
+    iou_mean_gt: float
+    ari: float | None = None
+    best_iou: list[float] = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        """Plain JSON-friendly dict."""
+        return asdict(self)
+
+
+def floor_metrics(gt: np.ndarray, pred: np.ndarray, min_region_cells: int = 100,
+                  domain: np.ndarray | None = None) -> FloorMetrics:
+    """Room error, precision, recall and IoU of ``pred`` against ``gt`` over floor cells.
+
+    Parameters
+    ----------
+    gt : (nx, ny) int
+        Ground-truth room id per cell, -1 = no room.
+    pred : (nx, ny) int
+        Predicted segment id per cell, -1 = no segment.
+    min_region_cells : int
+        Rooms and segments with at most this many cells (inside the domain) are dropped
+        (100 at 0.05 m cells, as ipa_room_segmentation and ROSE2 do).
+    domain : (nx, ny) bool, optional
+        Cells that count; default ``gt >= 0``.
+
+    Returns
+    -------
+    FloorMetrics
+        With an empty prediction: recall, precision and IoU are 0 and every room is an error.
+    """
+    gt = np.asarray(gt)
+    pred = np.asarray(pred)
+    if gt.shape != pred.shape:
+        raise ValueError(f'gt and pred rasters differ in shape: {gt.shape} vs {pred.shape}')
+    mask = (gt >= 0) if domain is None else np.asarray(domain, dtype=bool)
+    g = np.where(mask, gt, -1).ravel()
+    p = np.where(mask, pred, -1).ravel()
+    g = _drop_small(g, min_region_cells)
+    p = _drop_small(p, min_region_cells)
+    g_ids, g_idx = np.unique(g[g >= 0], return_inverse=True)
+    p_ids, p_idx = np.unique(p[p >= 0], return_inverse=True)
+    n_g, n_p = len(g_ids), len(p_ids)
+    if n_g == 0:
+        raise ValueError('the ground truth holds no room larger than min_region_cells')
+    r_size = np.bincount(g_idx, minlength=n_g).astype(np.float64)
+    s_size = np.bincount(p_idx, minlength=n_p).astype(np.float64)
+    both = (g >= 0) & (p >= 0)
+    gi = np.searchsorted(g_ids, g[both])
+    pj = np.searchsorted(p_ids, p[both])
+    overlap = np.bincount(gi * max(n_p, 1) + pj, minlength=n_g * max(n_p, 1)).reshape(
+        n_g, max(n_p, 1)).astype(np.float64)[:, :n_p]
+    if n_p == 0:
+        zeros = [0.0] * n_g
+        return FloorMetrics(n_g, 0, n_g, 100.0, 0.0, 0.0, 0.0, 0.0, 0.0, best_iou=zeros)
+    union = r_size[:, None] + s_size[None, :] - overlap
+    iou = overlap / union
+    best_iou = iou.max(axis=1)
+    errors = int(np.sum(best_iou <= IOU_CORRECT))
+    return FloorMetrics(
+        n_gt_rooms=n_g, n_pred_rooms=n_p, room_errors=errors,
+        room_error_rate=100.0 * errors / n_g,
+        precision_micro=100.0 * float(np.mean(overlap.max(axis=0) / s_size)),
+        precision_macro=100.0 * float(overlap.max(axis=0).sum() / s_size.sum()),
+        recall_micro=100.0 * float(np.mean(overlap.max(axis=1) / r_size)),
+        recall_macro=100.0 * float(overlap.max(axis=1).sum() / r_size.sum()),
+        iou_mean_gt=100.0 * float(best_iou.mean()),
+        best_iou=[round(float(v), 4) for v in best_iou])
+
+
+def _drop_small(labels: np.ndarray, min_cells: int) -> np.ndarray:
+    """Set labels whose region has <= ``min_cells`` cells to -1 (labels : (M,) int)."""
+    out = labels.copy()
+    valid = out >= 0
+    if not valid.any():
+        return out
+    ids, counts = np.unique(out[valid], return_counts=True)
+    small = ids[counts <= min_cells]
+    out[np.isin(out, small) & valid] = -1
+    return out
+
+
+def adjusted_rand_index(gt_labels: np.ndarray, pred_labels: np.ndarray) -> float:
+    """Adjusted Rand index over the points that lie in a ground-truth room.
+
+    Parameters
+    ----------
+    gt_labels : (N,) int
+        Ground-truth room per point, -1 = no room (these points are left out).
+    pred_labels : (N,) int
+        Predicted room per point; -1 (unlabelled) counts as one more cluster.
+
+    Returns
+    -------
+    float
+        ARI in [-1, 1] (sklearn.metrics.adjusted_rand_score); 1 = identical partitions.
+    """
+    from sklearn.metrics import adjusted_rand_score
+
+    gt_labels = np.asarray(gt_labels)
+    pred_labels = np.asarray(pred_labels)
+    if gt_labels.shape != pred_labels.shape:
+        raise ValueError(f'{len(gt_labels)} ground-truth labels but {len(pred_labels)} '
+                         'predicted labels')
+    keep = gt_labels >= 0
+    if not keep.any():
+        raise ValueError('no point lies in a ground-truth room')
+    return float(adjusted_rand_score(gt_labels[keep], pred_labels[keep]))
+
+
+def rasterize_labels(xy: np.ndarray, labels: np.ndarray, origin: np.ndarray, cell: float,
+                     shape: tuple[int, int], vote_cell: float | None = 0.1,
+                     fill_radius: float = 0.5) -> np.ndarray:
+    """Project per-point labels to a 2D raster: the majority label of each cell's points.
+
+    Parameters
+    ----------
+    xy : (N, 2) float [m]
+        Point positions (z is ignored: every point of a vertical column votes).
+    labels : (N,) int
+        Label per point; -1 votes like any other label (an unlabelled column stays -1).
+    origin : (2,) float [m]
+        Corner of raster cell (0, 0); cell (i, j) covers x in [origin[0] + i*cell, ...).
+    cell : float [m]
+        Raster cell size (e.g. 0.05 for the ground-truth images).
+    shape : (nx, ny)
+    vote_cell : float [m] or None
+        Votes are counted on cells of this size (coarser than ``cell`` so a sparse scan fills
+        every floor cell), then read at the raster cell centres; None = ``cell``.
+    fill_radius : float [m]
+        Vote cells without points take the label of the nearest cell with points within this
+        distance (occlusion shadows behind furniture); farther ones stay -1.
+
+    Returns
+    -------
+    (nx, ny) int32
+        Label per raster cell, -1 where no point votes.
+    """
+    from scipy import ndimage
+
+    xy = np.asarray(xy, dtype=np.float64)
+    labels = np.asarray(labels).astype(np.int64)
+    origin = np.asarray(origin, dtype=np.float64)
+    vc = cell if vote_cell is None else max(vote_cell, cell)
+    extent = np.asarray(shape) * cell
+    vshape = tuple(int(v) for v in np.ceil(extent / vc))
+    ok = np.all(np.isfinite(xy), axis=1)
+    ij = np.floor((xy[ok] - origin) / vc).astype(np.int64)
+    lab = labels[ok]
+    inside = (ij[:, 0] >= 0) & (ij[:, 0] < vshape[0]) & (ij[:, 1] >= 0) & (ij[:, 1] < vshape[1])
+    ij, lab = ij[inside], lab[inside]
+    votes = np.full(vshape, -1, dtype=np.int64)
+    has = np.zeros(vshape, dtype=bool)
+    if len(lab):
+        flat = ij[:, 0] * vshape[1] + ij[:, 1]
+        key_ids, key_inv = np.unique(lab, return_inverse=True)
+        combo = flat * len(key_ids) + key_inv
+        uniq, counts = np.unique(combo, return_counts=True)
+        cell_of = uniq // len(key_ids)
+        order = np.lexsort((-counts, cell_of))          # per cell, largest count first
+        first = np.ones(len(order), dtype=bool)
+        first[1:] = cell_of[order][1:] != cell_of[order][:-1]
+        winners = order[first]
+        votes.ravel()[cell_of[winners]] = key_ids[uniq[winners] % len(key_ids)]
+        has.ravel()[cell_of[winners]] = True
+    if fill_radius > 0 and has.any() and not has.all():
+        dist, (ni, nj) = ndimage.distance_transform_edt(~has, return_indices=True)
+        near = (~has) & (dist * vc <= fill_radius)
+        votes[near] = votes[ni[near], nj[near]]
+    ii, jj = np.meshgrid(np.arange(shape[0]), np.arange(shape[1]), indexing='ij')
+    vi = np.minimum(((ii + 0.5) * cell / vc).astype(np.int64), vshape[0] - 1)
+    vj = np.minimum(((jj + 0.5) * cell / vc).astype(np.int64), vshape[1] - 1)
+    return votes[vi, vj].astype(np.int32)
+
+
+def evaluate_points(points: np.ndarray, pred_labels: np.ndarray, gt_raster: np.ndarray,
+                    origin: np.ndarray, cell: float, gt_labels: np.ndarray | None = None,
+                    min_region_cells: int = 100, domain: np.ndarray | None = None,
+                    vote_cell: float | None = 0.1, fill_radius: float = 0.5) -> FloorMetrics:
+    """All metrics of a per-point prediction against a ground-truth floor raster.
+
+    Parameters
+    ----------
+    points : (N, 3) float [m]
+    pred_labels : (N,) int
+        Predicted room per point, -1 = none.
+    gt_raster : (nx, ny) int
+        Ground-truth room per floor cell (cell (i, j) = x index i, y index j), -1 = none.
+    origin : (2,) float [m]
+        Corner of cell (0, 0) of ``gt_raster``.
+    cell : float [m]
+        Cell size of ``gt_raster``.
+    gt_labels : (N,) int, optional
+        Ground-truth room per point; when given, the ARI is computed too.
+    min_region_cells, domain
+        See :func:`floor_metrics`.
+    vote_cell, fill_radius
+        See :func:`rasterize_labels`.
+    """
+    points = np.asarray(points, dtype=np.float64)
+    pred_labels = np.asarray(pred_labels)
+    if points.ndim != 2 or points.shape[1] < 2 or len(points) != len(pred_labels):
+        raise ValueError(f'points {points.shape} and labels {pred_labels.shape} do not match')
+    pred = rasterize_labels(points[:, :2], pred_labels, origin, cell, gt_raster.shape,
+                            vote_cell=vote_cell, fill_radius=fill_radius)
+    metrics = floor_metrics(gt_raster, pred, min_region_cells=min_region_cells, domain=domain)
+    if gt_labels is not None:
+        metrics.ari = adjusted_rand_index(gt_labels, pred_labels)
+    return metrics
