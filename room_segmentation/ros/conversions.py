@@ -1,0 +1,219 @@
+"""A :class:`~room_segmentation.core.Segmentation` -> ROS messages (maps, room list, markers).
+
+Nothing here segments: every value comes from the ``Segmentation`` object of
+:func:`room_segmentation.core.segment_rooms`. The 2D maps follow nav_msgs/OccupancyGrid: cell
+``(i, j)`` of ``Segmentation.pf_map``/``room_map`` is ``data[j * width + i]`` with
+``width = nx``, ``height = ny`` and ``resolution = voxel_size``; ``info.origin`` is the corner of
+cell (0, 0) at the bottom of the voxel grid, in the frame of the input cloud.
+
+Encodings
+---------
+``rooms/pf_map``
+    ``round(100 * PF / max PF)`` in 0..100 (the 2D PF map of §3.2 scaled to the largest value
+    of this map); -1 where the PF map is NaN (no interior free voxel in the stack).
+``rooms/room_map``
+    The room id for ids 0..126; :data:`ROOM_ID_OVERFLOW` (127) for any room id above 126 (the
+    int8 cells cannot hold more; use the ``rooms/cloud`` room_id field, the room list or the
+    ``rooms/get_room_id`` service for exact ids); -1 in no room.
+
+Up axis
+-------
+The core works with z up. For clouds recorded with y up (``up_axis: y``) points are rotated by
+:func:`to_z_up` before segmentation, results are rotated back by :func:`from_z_up`, and the
+maps' ``info.origin.orientation`` carries the rotation, so every output is in the input frame.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from room_segmentation.core import Segmentation
+
+ROOM_ID_OVERFLOW = 127
+"""room_map cell value for room ids that do not fit into an int8 cell (> 126)."""
+UP_AXES = ('z', 'y')
+
+
+def to_z_up(points: np.ndarray, up_axis: str) -> np.ndarray:
+    """Rotate ``points`` : (N, 3) [m] of a cloud whose up axis is ``up_axis`` to z up.
+
+    For ``'y'`` this is a rotation by +90 deg about x: (x, y, z) -> (x, -z, y).
+    """
+    points = np.asarray(points, dtype=np.float64)
+    if up_axis == 'z':
+        return points
+    if up_axis == 'y':
+        return np.stack([points[:, 0], -points[:, 2], points[:, 1]], axis=1)
+    raise ValueError(f"up_axis must be one of {', '.join(UP_AXES)}, got {up_axis!r}")
+
+
+def from_z_up(points: np.ndarray, up_axis: str) -> np.ndarray:
+    """Inverse of :func:`to_z_up`: (N, 3) [m] in the z-up frame -> the input frame."""
+    points = np.asarray(points, dtype=np.float64)
+    if up_axis == 'z':
+        return points
+    if up_axis == 'y':
+        return np.stack([points[:, 0], points[:, 2], -points[:, 1]], axis=1)
+    raise ValueError(f"up_axis must be one of {', '.join(UP_AXES)}, got {up_axis!r}")
+
+
+def map_orientation(up_axis: str) -> tuple[float, float, float, float]:
+    """Quaternion (x, y, z, w) of the 2D maps' plane in the input frame."""
+    if up_axis == 'z':
+        return 0.0, 0.0, 0.0, 1.0
+    half = math.sqrt(0.5)
+    return -half, 0.0, 0.0, half  # rotation by -90 deg about x, the inverse of to_z_up
+
+
+def scaled_pf_map(pf_map: np.ndarray) -> np.ndarray:
+    """The 2D PF map ``pf_map`` : (nx, ny) float32 [m] as int8 occupancy values.
+
+    Returns
+    -------
+    (nx, ny) int8 ndarray
+        ``round(100 * PF / max PF)`` in 0..100, -1 where ``pf_map`` is NaN.
+    """
+    pf_map = np.asarray(pf_map, dtype=np.float64)
+    known = np.isfinite(pf_map)
+    out = np.full(pf_map.shape, -1, dtype=np.int8)
+    peak = float(pf_map[known].max()) if known.any() else 0.0
+    if peak > 0.0:
+        out[known] = np.clip(np.rint(100.0 * pf_map[known] / peak), 0, 100).astype(np.int8)
+    else:
+        out[known] = 0
+    return out
+
+
+def encoded_room_map(room_map: np.ndarray) -> np.ndarray:
+    """``room_map`` : (nx, ny) int32 -> (nx, ny) int8 cells (see the module's encodings)."""
+    room_map = np.asarray(room_map)
+    out = np.where(room_map < 0, -1, np.minimum(room_map, ROOM_ID_OVERFLOW))
+    return out.astype(np.int8)
+
+
+def occupancy_grid(types: Any, header: Any, cells: np.ndarray, seg: Segmentation,
+                   up_axis: str = 'z') -> Any:
+    """Wrap (nx, ny) int8 ``cells`` on the grid of ``seg`` into a nav_msgs/OccupancyGrid."""
+    grid = seg.grid
+    nx, ny = cells.shape
+    corner = from_z_up(np.asarray(grid.origin, dtype=np.float64)[None, :], up_axis)[0]
+    qx, qy, qz, qw = map_orientation(up_axis)
+    pose = types.Pose(position=types.Point(x=float(corner[0]), y=float(corner[1]),
+                                           z=float(corner[2])),
+                      orientation=types.Quaternion(x=qx, y=qy, z=qz, w=qw))
+    info = types.MapMetaData(map_load_time=header.stamp, resolution=float(grid.voxel_size),
+                             width=int(nx), height=int(ny), origin=pose)
+    return types.OccupancyGrid(header=header, info=info,
+                               data=types.int8_array(np.ascontiguousarray(cells.T).ravel()))
+
+
+def pf_map_grid(types: Any, header: Any, seg: Segmentation, up_axis: str = 'z') -> Any:
+    """``rooms/pf_map``: the 2D PF map of §3.2 scaled to 0..100 (-1 outside)."""
+    return occupancy_grid(types, header, scaled_pf_map(seg.pf_map), seg, up_axis)
+
+
+def room_map_grid(types: Any, header: Any, seg: Segmentation, up_axis: str = 'z') -> Any:
+    """``rooms/room_map``: room id per cell (ids above 126 saturate at 127, -1 = none)."""
+    return occupancy_grid(types, header, encoded_room_map(seg.room_map), seg, up_axis)
+
+
+def point_colours(room_ids: np.ndarray) -> np.ndarray:
+    """The shared room palette for ``room_ids`` : (N,) int -> (N, 3) uint8 (grey for -1)."""
+    from room_segmentation.render.palette import room_colours
+
+    ids, inverse = np.unique(np.asarray(room_ids, dtype=np.int64), return_inverse=True)
+    return np.asarray(room_colours(ids), dtype=np.uint8)[inverse.reshape(-1)]
+
+
+def room_messages(room_cls: Any, point_cls: Any, seg: Segmentation,
+                  up_axis: str = 'z') -> list:
+    """room_segmentation_interfaces/Room for every room of ``seg``, in the input frame."""
+    out = []
+    for room in seg.rooms:
+        centroid = from_z_up(np.asarray(room.centroid, dtype=np.float64)[None], up_axis)[0]
+        corners = from_z_up(np.stack([room.bbox_min, room.bbox_max]).astype(np.float64),
+                            up_axis)
+        lo, hi = corners.min(axis=0), corners.max(axis=0)
+        out.append(room_cls(
+            room_id=int(room.room_id), area_m2=float(room.area_m2),
+            centroid=point_cls(x=float(centroid[0]), y=float(centroid[1]),
+                               z=float(centroid[2])),
+            point_count=int(room.point_count),
+            bbox_min=point_cls(x=float(lo[0]), y=float(lo[1]), z=float(lo[2])),
+            bbox_max=point_cls(x=float(hi[0]), y=float(hi[1]), z=float(hi[2]))))
+    return out
+
+
+def room_outline(room_map: np.ndarray, room_id: int) -> np.ndarray:
+    """Boundary edges of the cells of one room, in cell-corner index units.
+
+    Parameters
+    ----------
+    room_map : (nx, ny) int ndarray
+        Room id per 2D cell, -1 outside.
+    room_id : int
+        The room.
+
+    Returns
+    -------
+    (K, 2, 2) float64 ndarray
+        Segment ``k`` runs from corner ``[k, 0]`` to ``[k, 1]``; corner ``(i, j)`` is the
+        lower-left corner of cell ``(i, j)``. Each edge separates a cell of the room from a cell
+        (or the outside) that is not.
+    """
+    mask = np.pad(np.asarray(room_map) == room_id, 1, constant_values=False)
+    # Edges between horizontally adjacent cells (i-1, j) | (i, j): vertical segment at x = i.
+    vi, vj = np.nonzero(mask[1:, 1:-1] != mask[:-1, 1:-1])
+    vertical = np.stack([np.stack([vi, vj], 1), np.stack([vi, vj + 1], 1)], axis=1)
+    # Edges between (i, j-1) and (i, j): horizontal segment at y = j.
+    hi, hj = np.nonzero(mask[1:-1, 1:] != mask[1:-1, :-1])
+    horizontal = np.stack([np.stack([hi, hj], 1), np.stack([hi + 1, hj], 1)], axis=1)
+    return np.concatenate([vertical, horizontal]).astype(np.float64)
+
+
+def room_markers(header: Any, seg: Segmentation, up_axis: str = 'z') -> Any:
+    """``rooms/markers``: the room id as text at each centroid and each room's outline.
+
+    The outline is a LINE_LIST of the room's 2D cell boundary, drawn at the floor of the room
+    (its bounding-box minimum height). A DELETEALL marker first clears older rooms in RViz.
+
+    Returns
+    -------
+    visualization_msgs/MarkerArray
+    """
+    from geometry_msgs.msg import Point
+    from std_msgs.msg import ColorRGBA
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    markers = [Marker(header=header, ns='rooms', id=0, action=Marker.DELETEALL)]
+    colours = point_colours(np.array([r.room_id for r in seg.rooms], dtype=np.int64))
+    s = float(seg.grid.voxel_size)
+    for room, rgb in zip(seg.rooms, colours):
+        r, g, b = (float(c) / 255.0 for c in rgb)
+        centre = from_z_up(np.asarray(room.centroid, dtype=np.float64)[None], up_axis)[0]
+        text = Marker(header=header, ns='room_ids', id=int(room.room_id),
+                      type=Marker.TEXT_VIEW_FACING, action=Marker.ADD,
+                      text=str(int(room.room_id)))
+        text.pose.position = Point(x=float(centre[0]), y=float(centre[1]), z=float(centre[2]))
+        text.pose.orientation.w = 1.0
+        text.scale.z = max(0.5, 3.0 * s)
+        text.color = ColorRGBA(r=1.0, g=1.0, b=1.0, a=1.0)
+        markers.append(text)
+
+        corners = room_outline(seg.room_map, room.room_id).reshape(-1, 2)
+        xyz = np.empty((len(corners), 3))
+        xyz[:, :2] = np.asarray(seg.grid.origin[:2]) + corners * s
+        xyz[:, 2] = float(room.bbox_min[2])
+        xyz = from_z_up(xyz, up_axis)
+        outline = Marker(header=header, ns='room_outlines', id=int(room.room_id),
+                         type=Marker.LINE_LIST, action=Marker.ADD,
+                         points=[Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
+                                 for p in xyz])
+        outline.pose.orientation.w = 1.0
+        outline.scale.x = 0.25 * s
+        outline.color = ColorRGBA(r=r, g=g, b=b, a=1.0)
+        markers.append(outline)
+    return MarkerArray(markers=markers)

@@ -1,0 +1,309 @@
+"""The ``room_segmentation_node``: PointCloud2 in; labelled cloud, maps, rooms and services out.
+
+The node only converts and schedules; the segmentation is
+:func:`room_segmentation.core.segment_rooms`. See docs/ros.md for topics, services and
+parameters.
+
+Threads: the rclpy executor (subscription, services, parameter callbacks) and one worker thread
+that runs the pipeline, so services are answered while a segmentation runs. A cloud that arrives
+while the worker is busy (or within ``min_interval_s`` of the last start) replaces any cloud
+already waiting: only the newest is kept.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import threading
+import time
+from typing import Any
+
+import numpy as np
+from rclpy.node import Node
+
+from room_segmentation.core import Segmentation, SegmentationParams, segment_rooms
+from room_segmentation.ros import conversions
+from room_segmentation.ros.msg_types import rclpy_types
+from room_segmentation.ros.parameters import NODE_PARAMETERS, check, declarations
+from room_segmentation.ros.pointcloud2 import CloudFormatError, cloud_to_xyz, labelled_cloud
+
+NODE_NAME = 'room_segmentation_node'
+
+
+@dataclass
+class _Result:
+    """The last good segmentation and the messages published for it."""
+
+    segmentation: Segmentation
+    header: Any
+    up_axis: str
+    room_map: Any
+    rooms: dict
+
+
+class _LatestCloud:
+    """A one-slot mailbox: :meth:`put` replaces the waiting cloud, :meth:`take` blocks.
+
+    ``take`` also enforces ``min_interval`` [s] between the starts of two jobs.
+    """
+
+    def __init__(self) -> None:
+        self._cond = threading.Condition()
+        self._waiting: Any = None
+        self._closed = False
+        self._last_start = -float('inf')
+        self.replaced = 0
+
+    def put(self, job: Any) -> None:
+        with self._cond:
+            if self._waiting is not None:
+                self.replaced += 1
+            self._waiting = job
+            self._cond.notify_all()
+
+    def has_waiting(self) -> bool:
+        with self._cond:
+            return self._waiting is not None
+
+    def close(self) -> None:
+        with self._cond:
+            self._closed = True
+            self._cond.notify_all()
+
+    def take(self, min_interval: Any) -> Any:
+        """The newest job once ``min_interval()`` [s] has passed since the last; None = closed."""
+        with self._cond:
+            while True:
+                if self._closed:
+                    return None
+                if self._waiting is None:
+                    self._cond.wait()
+                    continue
+                delay = self._last_start + min_interval() - time.monotonic()
+                if delay > 0.0:
+                    self._cond.wait(delay)
+                    continue
+                job, self._waiting = self._waiting, None
+                self._last_start = time.monotonic()
+                return job
+
+
+class RoomSegmentationNode(Node):
+    """Segments the clouds on ``cloud_in`` into rooms and publishes and serves the result."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+        from room_segmentation_interfaces.msg import Room, RoomArray
+
+        self._room_cls, self._room_array_cls = Room, RoomArray
+        self._types = rclpy_types()
+        for name, default, desc in declarations():
+            self.declare_parameter(name, default, desc)
+        self._params = self._initial_params()
+        self._node_values = {name: self.get_parameter(name).value for name in NODE_PARAMETERS}
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        self._result: _Result | None = None
+        self._last_cloud: Any = None
+        self._mailbox = _LatestCloud()
+        self._make_interfaces()
+        self._worker = threading.Thread(target=self._work, name='segmentation', daemon=True)
+        self._worker.start()
+        self.get_logger().info(
+            f'waiting for clouds on {self._sub.topic_name} '
+            f'({self._node_values["input_qos_reliability"]}, '
+            f'{self._node_values["input_qos_durability"]})')
+
+    # --- set-up ---------------------------------------------------------------------------
+    def _initial_params(self) -> SegmentationParams:
+        values = {name: self.get_parameter(name).value for name in SegmentationParams.names()}
+        for name, spec in NODE_PARAMETERS.items():
+            reason = check(spec.constraint, name, self.get_parameter(name).value)
+            if reason:
+                raise ValueError(reason)
+        return SegmentationParams.from_mapping(values)
+
+    def _make_interfaces(self) -> None:
+        from nav_msgs.msg import OccupancyGrid
+        from nav_msgs.srv import GetMap
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from sensor_msgs.msg import PointCloud2
+        from visualization_msgs.msg import MarkerArray
+
+        from room_segmentation_interfaces.srv import GetRoomId
+
+        v = self._node_values
+        qos_in = QoSProfile(
+            depth=int(v['input_qos_depth']),
+            reliability=(ReliabilityPolicy.BEST_EFFORT if v['input_qos_reliability']
+                         == 'best_effort' else ReliabilityPolicy.RELIABLE),
+            durability=(DurabilityPolicy.TRANSIENT_LOCAL if v['input_qos_durability']
+                        == 'transient_local' else DurabilityPolicy.VOLATILE))
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self._sub = self.create_subscription(PointCloud2, 'cloud_in', self._on_cloud, qos_in)
+        self._pub_cloud = self.create_publisher(PointCloud2, 'rooms/cloud', latched)
+        self._pub_pf = self.create_publisher(OccupancyGrid, 'rooms/pf_map', latched)
+        self._pub_room_map = self.create_publisher(OccupancyGrid, 'rooms/room_map', latched)
+        self._pub_markers = self.create_publisher(MarkerArray, 'rooms/markers', latched)
+        self._pub_rooms = self.create_publisher(self._room_array_cls, 'rooms/list', latched)
+        self.create_service(GetRoomId, 'rooms/get_room_id', self._get_room_id)
+        self.create_service(GetMap, 'rooms/get_room_map', self._get_room_map)
+
+    # --- parameters -----------------------------------------------------------------------
+    def _on_set_parameters(self, changes: list) -> Any:
+        from rcl_interfaces.msg import SetParametersResult
+
+        algorithm, node = {}, {}
+        for p in changes:
+            if p.name in NODE_PARAMETERS:
+                reason = check(NODE_PARAMETERS[p.name].constraint, p.name, p.value)
+                if reason:
+                    return SetParametersResult(successful=False, reason=reason)
+                node[p.name] = p.value
+            elif p.name in SegmentationParams.names():
+                algorithm[p.name] = p.value
+        try:
+            params = self._params.replace(**algorithm)
+        except ValueError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self._params = params
+        self._node_values.update(node)
+        if algorithm and self._last_cloud is not None and not self._mailbox.has_waiting():
+            self.get_logger().info(
+                f'parameters changed ({", ".join(sorted(algorithm))}): re-segmenting the last'
+                ' cloud')
+            self._mailbox.put(self._last_cloud)
+        return SetParametersResult(successful=True)
+
+    # --- input and worker -----------------------------------------------------------------
+    def _on_cloud(self, msg: Any) -> None:
+        self._mailbox.put(msg)
+
+    def _work(self) -> None:
+        while True:
+            msg = self._mailbox.take(lambda: float(self._node_values['min_interval_s']))
+            if msg is None:
+                return
+            try:
+                self._segment_and_publish(msg)
+            except Exception as exc:  # noqa: BLE001 -- the node never dies on input
+                self.get_logger().error(
+                    f'segmentation failed ({type(exc).__name__}: {exc}); keeping the previous'
+                    ' result')
+
+    def _segment_and_publish(self, msg: Any) -> None:
+        params, up_axis = self._params, str(self._node_values['up_axis'])
+        started = time.monotonic()
+        try:
+            points = cloud_to_xyz(msg)
+            if len(points) == 0:
+                raise CloudFormatError('cloud has no finite point')
+            self._last_cloud = msg  # re-segmented when an algorithm parameter changes
+            seg = segment_rooms(conversions.to_z_up(points, up_axis), params)
+        except ValueError as exc:  # CloudFormatError, SegmentationError, bad parameters
+            self.get_logger().error(
+                f'cloud rejected ({msg.width} x {msg.height} points, frame'
+                f' {msg.header.frame_id!r}): {exc}; keeping the previous result')
+            return
+        self._publish(msg.header, points, seg, up_axis)
+        self.get_logger().info(
+            f'segmented {len(points)} points into {seg.n_rooms} rooms in'
+            f' {time.monotonic() - started:.2f} s')
+
+    def _publish(self, header: Any, points: np.ndarray, seg: Segmentation,
+                 up_axis: str) -> None:
+        t = self._types
+        room_map = conversions.room_map_grid(t, header, seg, up_axis)
+        if seg.rooms and max(r.room_id for r in seg.rooms) > conversions.ROOM_ID_OVERFLOW - 1:
+            self.get_logger().warning(
+                f'room ids above {conversions.ROOM_ID_OVERFLOW - 1} are stored as'
+                f' {conversions.ROOM_ID_OVERFLOW} in rooms/room_map; use rooms/cloud or'
+                ' rooms/get_room_id for exact ids')
+        rooms = conversions.room_messages(self._room_cls, t.Point, seg, up_axis)
+        self._result = _Result(seg, header, up_axis, room_map,
+                               {r.room_id: r for r in rooms})
+        rgb = conversions.point_colours(seg.labels)
+        self._pub_cloud.publish(labelled_cloud(t, header, points, seg.labels, rgb))
+        self._pub_pf.publish(conversions.pf_map_grid(t, header, seg, up_axis))
+        self._pub_room_map.publish(room_map)
+        self._pub_rooms.publish(self._room_array_cls(
+            header=header, resolution=float(seg.grid.voxel_size), rooms=rooms))
+        if self._node_values['publish_markers']:
+            self._pub_markers.publish(conversions.room_markers(header, seg, up_axis))
+
+    # --- services -------------------------------------------------------------------------
+    def _get_room_id(self, request: Any, response: Any) -> Any:
+        response.found, response.room_id = False, -1
+        result = self._result
+        if result is None:
+            response.message = ('no segmentation yet: waiting for a cloud on'
+                                f' {self._sub.topic_name}')
+            return response
+        response.map_header = result.header
+        frame, map_frame = request.point.header.frame_id, result.header.frame_id
+        if frame and frame != map_frame:
+            response.message = (f'point is in frame {frame!r} but the rooms are in frame'
+                                f' {map_frame!r}; transform it first (this node does no tf'
+                                ' lookup)')
+            return response
+        p = request.point.point
+        xyz = conversions.to_z_up(np.array([[p.x, p.y, p.z]]), result.up_axis)
+        seg = result.segmentation
+        ij = seg.grid.cell_of_xy(xyz[:, :2])[0]
+        nx, ny = seg.room_map.shape
+        if not (0 <= ij[0] < nx and 0 <= ij[1] < ny):
+            response.message = 'point is outside the segmented map'
+            return response
+        room_id = int(seg.room_at(xyz[:, :2])[0])
+        if room_id < 0:
+            response.message = 'point is inside the map but in no room'
+            return response
+        response.found, response.room_id = True, room_id
+        response.room = result.rooms[room_id]
+        return response
+
+    def _get_room_map(self, request: Any, response: Any) -> Any:
+        result = self._result
+        if result is None:
+            self.get_logger().warning('rooms/get_room_map called before the first result:'
+                                      ' returning an empty map')
+            return response
+        response.map = result.room_map
+        return response
+
+    def destroy_node(self) -> None:
+        self._mailbox.close()
+        super().destroy_node()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the node until Ctrl-C; returns the process exit status."""
+    import sys
+
+    import rclpy
+    from rclpy.exceptions import ParameterException
+    from rclpy.executors import ExternalShutdownException
+
+    try:
+        rclpy.init(args=argv)
+    except Exception as exc:  # noqa: BLE001 -- bad --ros-args: one line, no traceback
+        print(f'{NODE_NAME}: error: cannot start ROS: {exc}', file=sys.stderr)
+        return 2
+    try:
+        node = RoomSegmentationNode()
+    except (ParameterException, ValueError, ImportError) as exc:
+        print(f'{NODE_NAME}: error: {exc}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 1
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,325 @@
+"""The ROS 2 node across processes: real rclpy, real DDS (localhost only), no mocks.
+
+One node subprocess serves the whole module; a probe node in the test process publishes a
+simulated building and receives every output. ROS_DOMAIN_ID is derived from the pid so parallel
+runs do not cross-talk.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+import warnings
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.ros
+
+rclpy = pytest.importorskip('rclpy')
+with warnings.catch_warnings():
+    # rosidl_generator_py -> lark imports the deprecated sre_parse when a type is first used.
+    warnings.simplefilter('ignore', DeprecationWarning)
+    import rosidl_generator_py  # noqa: F401
+
+from nav_msgs.msg import OccupancyGrid  # noqa: E402
+from nav_msgs.srv import GetMap  # noqa: E402
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa: E402
+from rcl_interfaces.srv import SetParameters  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from sensor_msgs.msg import PointCloud2, PointField  # noqa: E402
+from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
+
+from room_segmentation.core import SegmentationParams, segment_rooms  # noqa: E402
+from room_segmentation.render.palette import room_colours  # noqa: E402
+from room_segmentation.ros.pointcloud2 import read_labelled_cloud  # noqa: E402
+from room_segmentation.simulation import make_demo_building  # noqa: E402
+from room_segmentation_interfaces.msg import RoomArray  # noqa: E402
+from room_segmentation_interfaces.srv import GetRoomId  # noqa: E402
+
+FRAME = 'map'
+TIMEOUT = 60.0
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+OUTPUTS = {'cloud': PointCloud2, 'pf_map': OccupancyGrid, 'room_map': OccupancyGrid,
+           'markers': MarkerArray, 'list': RoomArray}
+
+
+def xyz_cloud(points: np.ndarray, frame: str = FRAME, dtype: str = '<f4',
+              padding: int = 0) -> PointCloud2:
+    """An unorganized PointCloud2 with x, y, z of ``dtype`` and ``padding`` extra bytes."""
+    dt = np.dtype(dtype)
+    step = 3 * dt.itemsize + padding
+    table = np.zeros((len(points), step), dtype=np.uint8)
+    table[:, :3 * dt.itemsize] = np.ascontiguousarray(points, dtype=dt).view(np.uint8)
+    msg = PointCloud2()
+    msg.header.frame_id = frame
+    msg.header.stamp.sec = 1234
+    msg.height, msg.width = 1, len(points)
+    datatype = PointField.FLOAT32 if dt.itemsize == 4 else PointField.FLOAT64
+    msg.fields = [PointField(name=n, offset=k * dt.itemsize, datatype=datatype, count=1)
+                  for k, n in enumerate('xyz')]
+    msg.is_bigendian = dt.byteorder == '>'
+    msg.point_step, msg.row_step = step, step * len(points)
+    msg.data = table.tobytes()
+    msg.is_dense = True
+    return msg
+
+
+class Probe:
+    """A node in the test process: publishes clouds, records outputs, calls services."""
+
+    def __init__(self) -> None:
+        self.node = rclpy.create_node('probe')
+        self.pub = self.node.create_publisher(PointCloud2, 'cloud_in', LATCHED)
+        self.received: dict[str, list] = {name: [] for name in OUTPUTS}
+        for name, cls in OUTPUTS.items():
+            self.node.create_subscription(cls, f'rooms/{name}',
+                                          lambda m, n=name: self.received[n].append(m), LATCHED)
+        self.room_id = self.node.create_client(GetRoomId, 'rooms/get_room_id')
+        self.room_map = self.node.create_client(GetMap, 'rooms/get_room_map')
+        self.set_params = self.node.create_client(
+            SetParameters, 'room_segmentation_node/set_parameters')
+
+    def spin_until(self, predicate, timeout: float = TIMEOUT) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if predicate():
+                return True
+            rclpy.spin_once(self.node, timeout_sec=0.05)
+        return predicate()
+
+    def call(self, client, request):
+        assert client.wait_for_service(timeout_sec=TIMEOUT), f'{client.srv_name} not available'
+        future = client.call_async(request)
+        assert self.spin_until(future.done, timeout=10.0), f'{client.srv_name}: no answer'
+        return future.result()
+
+    def room_at(self, x: float, y: float, frame: str = FRAME):
+        request = GetRoomId.Request()
+        request.point.header.frame_id = frame
+        request.point.point.x, request.point.point.y, request.point.point.z = x, y, 1.0
+        return self.call(self.room_id, request)
+
+    def set_parameter(self, name: str, value: float):
+        p = Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                                      double_value=float(value)))
+        return self.call(self.set_params, SetParameters.Request(parameters=[p])).results[0]
+
+    def counts(self) -> dict[str, int]:
+        return {name: len(msgs) for name, msgs in self.received.items()}
+
+
+@pytest.fixture(scope='module')
+def ros_env(tmp_path_factory):
+    """Localhost-only discovery and a ROS_DOMAIN_ID of our own, for us and the node."""
+    env = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+           'ROS_DOMAIN_ID': str(1 + os.getpid() % 100),
+           'ROS_LOG_DIR': str(tmp_path_factory.mktemp('ros_log'))}
+    saved = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
+    yield dict(os.environ)
+    for k, v in saved.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
+
+
+@pytest.fixture(scope='module')
+def building():
+    """A simulated 5-room building with a corridor (30k points) and the library's result."""
+    points, _ = make_demo_building(seed=0, n_points=30_000)
+    points32 = points.astype(np.float32).astype(np.float64)  # what the node reads
+    params = SegmentationParams()
+    return points32, segment_rooms(points32, params)
+
+
+@pytest.fixture(scope='module')
+def session(ros_env, building, tmp_path_factory):
+    """The node subprocess, the probe, the answers before the first result, then the outputs."""
+    folder = tmp_path_factory.mktemp('node')
+    params_file = folder / 'params.yaml'
+    params_file.write_text('room_segmentation_node:\n  ros__parameters:\n'
+                           '    min_interval_s: 0.0\n    input_qos_durability: transient_local\n')
+    log_path = folder / 'node.log'
+    with open(log_path, 'wb') as log:
+        proc = subprocess.Popen(
+            [sys.executable, '-m', 'room_segmentation.node', '--ros-args',
+             '--params-file', str(params_file)],
+            env=ros_env, stdout=log, stderr=subprocess.STDOUT)
+    rclpy.init()
+    probe = None
+    try:
+        probe = Probe()
+        early = {'room_id': probe.room_at(1.0, 1.0),
+                 'room_map': probe.call(probe.room_map, GetMap.Request())}
+        probe.pub.publish(xyz_cloud(building[0]))
+        assert probe.spin_until(lambda: all(probe.received.values())), \
+            f'outputs missing: {probe.counts()}\n{log_path.read_text()[-3000:]}'
+        yield {'probe': probe, 'proc': proc, 'early': early, 'log': log_path}
+    finally:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+        if probe is not None:
+            probe.node.destroy_node()
+        rclpy.shutdown()
+
+
+def test_services_answer_before_the_first_result(session):
+    early = session['early']
+    assert not early['room_id'].found
+    assert early['room_id'].room_id == -1
+    assert 'no segmentation yet' in early['room_id'].message
+    assert early['room_map'].map.info.width == 0 and len(early['room_map'].map.data) == 0
+
+
+def test_labelled_cloud_matches_the_library(session, building):
+    points, seg = building
+    msg = session['probe'].received['cloud'][-1]
+    assert [(f.name, f.datatype) for f in msg.fields] == [
+        ('x', PointField.FLOAT32), ('y', PointField.FLOAT32), ('z', PointField.FLOAT32),
+        ('room_id', PointField.INT32), ('rgb', PointField.FLOAT32)]
+    assert msg.header.frame_id == FRAME and msg.header.stamp.sec == 1234
+    xyz, room_ids, rgb = read_labelled_cloud(msg)
+    np.testing.assert_allclose(xyz, points, atol=1e-6)
+    assert seg.n_rooms >= 2
+    np.testing.assert_array_equal(room_ids, seg.labels)
+    np.testing.assert_array_equal(rgb, room_colours(seg.labels))
+
+
+def grid_cells(grid: OccupancyGrid) -> np.ndarray:
+    """(width, height) int8 cells of ``grid``, indexed [i, j] like the library's maps."""
+    data = np.asarray(grid.data, dtype=np.int8)
+    return data.reshape(grid.info.height, grid.info.width).T
+
+
+def test_maps_match_the_library(session, building):
+    _, seg = building
+    received = session['probe'].received
+    for grid in (received['pf_map'][-1], received['room_map'][-1]):
+        assert grid.header.frame_id == FRAME
+        assert grid.info.resolution == pytest.approx(seg.grid.voxel_size)
+        assert (grid.info.width, grid.info.height) == seg.room_map.shape
+        assert grid.info.origin.position.x == pytest.approx(seg.grid.origin[0])
+        assert grid.info.origin.position.y == pytest.approx(seg.grid.origin[1])
+    rooms = grid_cells(received['room_map'][-1])
+    np.testing.assert_array_equal(rooms, np.where(seg.room_map < 0, -1, seg.room_map))
+    pf = grid_cells(received['pf_map'][-1])
+    known = np.isfinite(seg.pf_map)
+    np.testing.assert_array_equal(pf < 0, ~known)
+    expected = np.rint(100 * seg.pf_map[known] / np.nanmax(seg.pf_map))
+    np.testing.assert_array_equal(pf[known], expected)
+    assert pf.max() == 100
+
+
+def test_room_list_and_markers(session, building):
+    _, seg = building
+    received = session['probe'].received
+    rooms = received['list'][-1].rooms
+    assert [r.room_id for r in rooms] == [r.room_id for r in seg.rooms]
+    for msg, room in zip(rooms, seg.rooms):
+        assert msg.point_count == room.point_count
+        assert msg.area_m2 == pytest.approx(room.area_m2)
+        assert msg.centroid.x == pytest.approx(room.centroid[0])
+        assert msg.bbox_max.z == pytest.approx(room.bbox_max[2])
+    markers = received['markers'][-1].markers
+    assert markers[0].action == Marker.DELETEALL
+    texts = {m.id: m.text for m in markers if m.type == Marker.TEXT_VIEW_FACING}
+    assert texts == {r.room_id: str(r.room_id) for r in seg.rooms}
+    outlines = [m for m in markers if m.type == Marker.LINE_LIST]
+    assert len(outlines) == seg.n_rooms and all(len(m.points) >= 8 for m in outlines)
+
+
+def test_get_room_id(session, building):
+    _, seg = building
+    probe = session['probe']
+    for room in seg.rooms:
+        cells = np.argwhere(seg.room_map == room.room_id)
+        x, y = seg.grid.cell_centres_xy(cells[len(cells) // 2][None])[0]
+        answer = probe.room_at(x, y)
+        assert answer.found and answer.room_id == room.room_id, answer.message
+        assert answer.room.area_m2 == pytest.approx(room.area_m2)
+        assert answer.room.centroid.y == pytest.approx(room.centroid[1])
+        assert answer.map_header.frame_id == FRAME
+    outside = probe.room_at(seg.grid.origin[0] - 50.0, 0.0)
+    assert not outside.found and outside.room_id == -1
+    assert 'outside' in outside.message
+    x, y = seg.rooms[0].centroid[:2]
+    other = probe.room_at(x, y, frame='odom')
+    assert not other.found
+    assert "'odom'" in other.message and f"'{FRAME}'" in other.message
+    same = probe.room_at(x, y, frame='')
+    assert same.room_id == int(seg.room_at(np.array([[x, y]]))[0])
+
+
+def test_get_room_map_service(session, building):
+    _, seg = building
+    answer = session['probe'].call(session['probe'].room_map, GetMap.Request())
+    np.testing.assert_array_equal(grid_cells(answer.map),
+                                  np.where(seg.room_map < 0, -1, seg.room_map))
+
+
+def test_parameter_changes(session):
+    probe = session['probe']
+    refused = probe.set_parameter('voxel_size', -1.0)
+    assert not refused.successful and 'voxel_size' in refused.reason
+    refused = probe.set_parameter('voxel_size', 0.01)  # in the closed ROS range, not (0.01, 5]
+    assert not refused.successful and '(0.01, 5]' in refused.reason
+    before = probe.counts()['cloud']
+    accepted = probe.set_parameter('voxel_size', 0.25)
+    assert accepted.successful, accepted.reason
+    assert probe.spin_until(lambda: probe.counts()['cloud'] > before), \
+        'no new result after a valid parameter change'
+    assert probe.received['pf_map'][-1].info.resolution == pytest.approx(0.25)
+    assert probe.set_parameter('voxel_size', SegmentationParams().voxel_size).successful
+    assert probe.spin_until(lambda: probe.counts()['cloud'] > before + 1)
+    assert probe.spin_until(lambda: len(set(probe.counts().values())) == 1)  # all outputs in
+    assert probe.received['pf_map'][-1].info.resolution == pytest.approx(
+        SegmentationParams().voxel_size)
+
+
+def malformed_clouds(points: np.ndarray) -> dict[str, PointCloud2]:
+    good = points[:2000]
+    no_z = xyz_cloud(good)
+    no_z.fields = no_z.fields[:2]
+    short_step = xyz_cloud(good)
+    short_step.point_step, short_step.row_step = 8, 8 * len(good)
+    wrong_length = xyz_cloud(good)
+    wrong_length.width = len(good) + 7
+    wrong_length.row_step = wrong_length.point_step * wrong_length.width
+    all_nan = xyz_cloud(np.full((500, 3), np.nan))
+    empty = xyz_cloud(good[:0])
+    zero = xyz_cloud(good[:0])
+    zero.height = 0
+    return {'no z': no_z, 'point_step too small': short_step, 'data length': wrong_length,
+            'all NaN': all_nan, 'empty': empty, '0 x 0': zero}
+
+
+def test_malformed_clouds_are_rejected_and_the_node_survives(session, building):
+    points, seg = building
+    probe = session['probe']
+    before = probe.counts()
+    expected_room = probe.room_at(*seg.rooms[0].centroid[:2])
+    def rejections() -> int:
+        return session['log'].read_text().count('cloud rejected')
+
+    for name, msg in malformed_clouds(points).items():
+        target = rejections() + 1
+        probe.pub.publish(msg)
+        assert probe.spin_until(lambda t=target: rejections() >= t, timeout=20.0), \
+            f'{name}: no error logged\n{session["log"].read_text()[-3000:]}'
+        answer = probe.room_at(*seg.rooms[0].centroid[:2])
+        assert answer.room_id == expected_room.room_id, name
+    probe.spin_until(lambda: False, timeout=1.0)
+    assert probe.counts() == before, 'a rejected cloud published something'
+    assert session['proc'].poll() is None, 'the node died'
+    log = session['log'].read_text()
+    assert 'no z field' in log and 'Traceback' not in log
