@@ -159,6 +159,26 @@ def _read_ascii(path: Path, header: PcdHeader) -> np.ndarray:
     return rows
 
 
+def _check_compressed(path: Path, stream, header: PcdHeader) -> None:
+    """Check the two uint32 sizes that open a binary_compressed body before decoding.
+
+    open3d does not validate them and can return garbage for a corrupt file.
+    """
+    sizes = stream.read(8)
+    if len(sizes) < 8:
+        raise _fail(path, 'corrupt binary_compressed data: no size fields')
+    compressed, uncompressed = np.frombuffer(sizes, dtype='<u4').tolist()
+    expected = header.n_points * header.row_dtype().itemsize
+    unpadded = header.n_points * sum(  # PCL drops '_' padding fields when compressing
+        np.dtype(code).itemsize * count
+        for name, code, count in zip(header.fields, header.dtypes, header.counts) if name != '_')
+    available = len(stream.read(compressed + 1))
+    if uncompressed not in (expected, unpadded) or compressed == 0 or available < compressed:
+        raise _fail(path, f'corrupt binary_compressed data: {uncompressed} bytes announced '
+                          f'for {expected}, {compressed} compressed bytes announced, '
+                          f'{available} present')
+
+
 def _read_compressed(path: Path, header: PcdHeader) -> np.ndarray:
     import open3d as o3d
 
@@ -195,6 +215,10 @@ def read_pcd(path: str | Path) -> np.ndarray:
         header = read_pcd_header(path, stream)
         if header.data == 'binary':
             return _read_binary(path, stream, header)
+        if header.data == 'binary_compressed':
+            if header.n_points == 0:
+                return np.empty((0, 3))
+            _check_compressed(path, stream, header)
     if header.data == 'ascii':
         return _read_ascii(path, header)
     return _read_compressed(path, header)
