@@ -29,7 +29,7 @@ def _layer_sq_distances(busy: np.ndarray, voxel_size: float) -> np.ndarray:
 
 
 def anisotropic_potential_field(busy: np.ndarray, interior: np.ndarray,
-                                voxel_size: float) -> np.ndarray:
+                                voxel_size: float, virtual_ceiling: bool = True) -> np.ndarray:
     """Distance from each interior free voxel to the closest busy voxel with z' >= z (§3.2).
 
     Exact Euclidean distance between voxel centres: for every layer z' the squared in-plane
@@ -43,22 +43,28 @@ def anisotropic_potential_field(busy: np.ndarray, interior: np.ndarray,
     interior : (nx, ny, nz) bool ndarray
         Interior free voxels; the field is computed there.
     voxel_size : float [m]
+    virtual_ceiling : bool
+        Count the layer just above the grid as busy, so a ceiling the scan missed (sparse
+        data, §4.2) cannot make the field grow without bound; the field is then at most the
+        height to the top of the bounding box.
 
     Returns
     -------
     (nx, ny, nz) float32 ndarray [m]
         The anisotropic PF; NaN outside ``interior``; ``inf`` where no busy voxel lies in the
-        upper half-space.
+        upper half-space (only without ``virtual_ceiling``).
     """
     nz = busy.shape[2]
     d2 = _layer_sq_distances(busy, voxel_size)
+    if virtual_ceiling:
+        d2 = np.concatenate([d2, np.zeros(busy.shape[:2] + (1,))], axis=2)
     pf = np.full(busy.shape, np.nan, dtype=np.float32)
     for z in range(nz):
         mask = interior[:, :, z]
         if not mask.any():
             continue
         best = d2[:, :, z][mask]
-        for zp in range(z + 1, nz):
+        for zp in range(z + 1, d2.shape[2]):
             dz2 = ((zp - z) * voxel_size) ** 2
             if dz2 >= best.max():
                 break
