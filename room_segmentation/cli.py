@@ -125,8 +125,8 @@ def _add_lazy_parser(subparsers, name: str, load: bool) -> None:
         module = importlib.import_module(module_name)
         configure, run = getattr(module, configure_name), getattr(module, run_name)
     except Exception as exc:  # ImportError, or a dependency failing at import time
-        p.add_argument('rest', nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
-        p.set_defaults(handler=_unavailable(name, f'{type(exc).__name__}: {exc}'))
+        p.set_defaults(handler=_unavailable(name, f'{type(exc).__name__}: {exc}'),
+                       accepts_any_arguments=True)
         return
     configure(p)
     p.set_defaults(handler=run)
@@ -455,10 +455,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
 
     def run() -> int:
+        parser = build_parser(argv)
         try:
-            args = build_parser(argv).parse_args(argv)
+            args, unknown = parser.parse_known_args(argv)
         except SystemExit as exc:  # --help, --version
             return int(exc.code or 0)
+        if unknown and not getattr(args, 'accepts_any_arguments', False):
+            parser.error(f'unrecognized arguments: {" ".join(unknown)}')
         if getattr(args, 'handler', None) is None:
             raise CliError('a command is required: segment, ' + ', '.join(LAZY_COMMANDS)
                            + ' (see --help)', code=2)
