@@ -1,0 +1,123 @@
+"""§3.1 dominant directions (MMF-style spherical k-means on normals), never folded mod 90."""
+
+from core_fixtures import wall_patches
+import numpy as np
+import pytest
+
+from room_segmentation.core import SegmentationParams
+from room_segmentation.core.directions import (
+    dominant_directions,
+    estimate_dominant_directions,
+    spherical_axis_kmeans,
+)
+
+
+def yaw_deg(v):
+    """Yaw of a horizontal axis in [0, 180) [deg]."""
+    return float(np.degrees(np.arctan2(v[1], v[0])) % 180.0)
+
+
+def axis_angle_deg(a, b):
+    """Angle between two undirected yaws [deg], in [0, 90]."""
+    d = abs(a - b) % 180.0
+    return min(d, 180.0 - d)
+
+
+def floor_and_ceiling(lo, hi, rng, step=0.1):
+    x, y = np.meshgrid(np.arange(lo, hi, step), np.arange(lo, hi, step))
+    xy = np.column_stack([x.ravel(), y.ravel()])
+    return np.concatenate([np.column_stack([xy, np.zeros(len(xy))]),
+                           np.column_stack([xy, np.full(len(xy), 2.5)])]) \
+        + rng.normal(0, 0.003, (2 * len(xy), 3))
+
+
+def cloud_with_walls(yaws_and_lengths, seed=0):
+    rng = np.random.default_rng(seed)
+    parts = [wall_patches(yaw, offsets=(-2.0, 2.0), length=length, height=2.5, rng=rng)
+             for yaw, length in yaws_and_lengths]
+    parts.append(floor_and_ceiling(-2.5, 2.5, rng))
+    return np.concatenate(parts)
+
+
+def found_yaws(points, seed=0):
+    dom = estimate_dominant_directions(points, SegmentationParams(random_seed=seed),
+                                       np.random.default_rng(seed))
+    assert dom.shape == (2, 3)
+    np.testing.assert_allclose(dom[:, 2], 0.0, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(dom, axis=1), 1.0)
+    return yaw_deg(dom[0]), yaw_deg(dom[1])
+
+
+@pytest.mark.parametrize('yaw', [23.0, 61.0, 137.0])
+def test_rotated_rectangular_room(yaw):
+    # the longer walls (normal at `yaw`) dominate, so dom1 is their normal
+    d1, d2 = found_yaws(cloud_with_walls([(yaw, 5.0), (yaw + 90.0, 3.0)]))
+    assert axis_angle_deg(d1, yaw) < 3.0
+    assert axis_angle_deg(d2, yaw + 90.0) < 3.0
+
+
+def test_non_orthogonal_walls_are_not_folded_mod_90():
+    d1, d2 = found_yaws(cloud_with_walls([(0.0, 5.0), (50.0, 3.5)]))
+    assert axis_angle_deg(d1, 0.0) < 3.0
+    assert axis_angle_deg(d2, 50.0) < 3.0          # a single yaw mod 90 would give 90 or 140
+
+
+def test_non_orthogonal_walls_any_order():
+    d1, d2 = found_yaws(cloud_with_walls([(110.0, 3.0), (160.0, 5.0)]), seed=4)
+    assert axis_angle_deg(d1, 160.0) < 3.0
+    assert axis_angle_deg(d2, 110.0) < 3.0
+
+
+def noisy_axes(axes_deg_tilt, per_axis, noise, rng):
+    """Unit normals scattered around given axes, with random signs (n and -n are one axis)."""
+    out = []
+    for yaw, tilt in axes_deg_tilt:
+        y, t = np.radians(yaw), np.radians(tilt)
+        axis = np.array([np.cos(t) * np.cos(y), np.cos(t) * np.sin(y), np.sin(t)])
+        n = axis + rng.normal(0, noise, (per_axis, 3))
+        n /= np.linalg.norm(n, axis=1, keepdims=True)
+        out.append(n * rng.choice([-1.0, 1.0], size=(per_axis, 1)))
+    return np.concatenate(out)
+
+
+def test_spherical_axis_kmeans_recovers_more_than_three_axes():
+    rng = np.random.default_rng(1)
+    truth = [(0.0, 90.0), (10.0, 0.0), (55.0, 0.0), (100.0, 0.0), (145.0, 0.0)]
+    per_axis = [500, 400, 300, 200, 100]
+    normals = np.concatenate([noisy_axes([ax], n, 0.03, rng) for ax, n in zip(truth, per_axis)])
+    axes, counts = spherical_axis_kmeans(normals, 5, np.random.default_rng(0))
+    assert len(axes) == 5
+    np.testing.assert_allclose(np.linalg.norm(axes, axis=1), 1.0)
+    np.testing.assert_array_equal(counts, per_axis)       # sorted by support, exact members
+    for (yaw, tilt), axis in zip(truth, axes):
+        y, t = np.radians(yaw), np.radians(tilt)
+        true = np.array([np.cos(t) * np.cos(y), np.cos(t) * np.sin(y), np.sin(t)])
+        assert np.degrees(np.arccos(min(1.0, abs(axis @ true)))) < 1.0
+
+
+def test_dominant_directions_picks_two_largest_horizontal_separated_axes():
+    def h(deg):
+        return [np.cos(np.radians(deg)), np.sin(np.radians(deg)), 0.0]
+
+    axes = np.array([[0, 0, 1.0], h(30), h(35), h(80), h(120)])
+    counts = np.array([100, 90, 80, 70, 60])
+    dom = dominant_directions(axes, counts, max_tilt_deg=20, min_separation_deg=20)
+    assert axis_angle_deg(yaw_deg(dom[0]), 30) < 1e-9
+    assert axis_angle_deg(yaw_deg(dom[1]), 80) < 1e-9     # 35 deg is too close to dom1
+
+
+def test_dominant_directions_fallbacks():
+    # only one wall direction: dom2 is dom1 turned by 90 deg
+    dom = dominant_directions(np.array([[np.cos(0.3), np.sin(0.3), 0.0]]), np.array([5]),
+                              20, 20)
+    np.testing.assert_allclose(dom @ dom.T, np.eye(2), atol=1e-12)
+    # no wall direction at all: x and y
+    dom = dominant_directions(np.array([[0.0, 0.0, 1.0]]), np.array([5]), 20, 20)
+    np.testing.assert_array_equal(dom, [[1, 0, 0], [0, 1, 0]])
+
+
+def test_tilted_axis_is_not_a_wall_direction():
+    tilt = np.radians(30)
+    axes = np.array([[np.cos(tilt), 0, np.sin(tilt)], [0, 1.0, 0.0]])
+    dom = dominant_directions(axes, np.array([10, 5]), max_tilt_deg=20, min_separation_deg=20)
+    np.testing.assert_allclose(abs(dom[0] @ [0, 1, 0]), 1.0)

@@ -1,0 +1,207 @@
+"""§3.1 interior free space: busy_along, Eq. (1) and the Potts MRF min-cut."""
+
+from core_fixtures import box_shell
+import numpy as np
+import pytest
+
+from room_segmentation.core.interior import (
+    busy_along,
+    busy_below_above,
+    close_holes,
+    enclosure_evidence,
+    interior_min_cut,
+)
+
+PAPER_WEIGHTS = (0.43, 0.1425, 0.1425, 0.1425, 0.1425)
+X, Y = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
+
+
+# --- busy_along ------------------------------------------------------------------------------
+
+def brute_force_busy_along(busy, direction):
+    """The digital ray documented in interior.py, marched voxel by voxel.
+
+    For |dx| >= |dy|, with slope = dy / dx and off(x) = round(slope * x), the ray from (x0, y0)
+    visits x_k = x0 + k * sign(dx) at y_k = y0 + off(x_k) - off(x0), k = 1, 2, ...; when y
+    changes between two steps, the voxel (x_{k-1}, y_k) beside the step is visited as well
+    (4-connected ray). It stops at the grid border. |dy| > |dx| swaps the roles of x and y.
+    """
+    dx, dy = float(direction[0]), float(direction[1])
+    swap = abs(dy) > abs(dx)
+    grid = busy.transpose(1, 0, 2) if swap else busy
+    if swap:
+        dx, dy = dy, dx
+    nx, ny, nz = grid.shape
+    slope, step = dy / dx, (1 if dx > 0 else -1)
+
+    def off(x):
+        return int(np.round(slope * x))
+
+    out = np.zeros_like(grid)
+    for x0 in range(nx):
+        for y0 in range(ny):
+            visited = []
+            px, py = x0, y0
+            x = x0 + step
+            while 0 <= x < nx:
+                y = y0 + off(x) - off(x0)
+                if y != py:
+                    if not 0 <= y < ny:
+                        break
+                    visited.append((px, y))
+                if not 0 <= y < ny:
+                    break
+                visited.append((x, y))
+                px, py, x = x, y, x + step
+            for vx, vy in visited:
+                out[x0, y0] |= grid[vx, vy]
+    return out.transpose(1, 0, 2) if swap else out
+
+
+DIRECTIONS_DEG = [0, 90, 180, 270, 23, 45, 135, -45, 61, 200, 247, 313, 100]
+
+
+@pytest.mark.parametrize('deg', DIRECTIONS_DEG)
+def test_busy_along_matches_brute_force_ray_march(deg):
+    rng = np.random.default_rng(deg % 360)
+    d = np.array([np.cos(np.radians(deg)), np.sin(np.radians(deg)), 0.7])   # z is ignored
+    for shape, density in (((9, 7, 3), 0.08), ((6, 11, 2), 0.15)):
+        busy = rng.random(shape) < density
+        np.testing.assert_array_equal(busy_along(busy, d), brute_force_busy_along(busy, d))
+
+
+@pytest.mark.parametrize('axis, sign', [(0, 1), (0, -1), (1, 1), (1, -1)])
+def test_busy_along_axis_equals_cumulative_or(axis, sign):
+    rng = np.random.default_rng(7)
+    busy = rng.random((8, 9, 4)) < 0.1
+    d = np.zeros(3)
+    d[axis] = sign
+    expected = np.zeros_like(busy)
+    for idx in np.ndindex(busy.shape):
+        line = list(idx)
+        k = idx[axis] + sign
+        while 0 <= k < busy.shape[axis]:
+            line[axis] = k
+            expected[idx] |= busy[tuple(line)]
+            k += sign
+    np.testing.assert_array_equal(busy_along(busy, d), expected)
+
+
+@pytest.mark.parametrize('deg', [91, 100, 120, 135, 150, 170, 179])
+def test_one_voxel_thick_diagonal_wall_is_never_crossed(deg):
+    n = 12
+    busy = np.zeros((n, n, 2), dtype=bool)
+    idx = np.arange(n)
+    busy[idx, idx, :] = True                     # 8-connected wall x == y
+    ii, jj = np.meshgrid(idx, idx, indexing='ij')
+    below = ii > jj
+    toward = np.array([np.cos(np.radians(deg)), np.sin(np.radians(deg)), 0.0])  # dx<0<dy
+    hit = busy_along(busy, toward)
+    assert hit[below].all()                       # a 4-connected ray must meet the wall
+    assert not hit[ii < jj].any()                 # moving away from the wall, nothing else
+    away = busy_along(busy, -toward)
+    assert not away[below].any()
+    assert away[ii < jj].all()
+
+
+# --- Eq. (1) ---------------------------------------------------------------------------------
+
+def test_busy_below_above_brute_force():
+    rng = np.random.default_rng(2)
+    busy = rng.random((4, 3, 9)) < 0.2
+    below, above = busy_below_above(busy)
+    for i, j, k in np.ndindex(busy.shape):
+        assert below[i, j, k] == busy[i, j, :k].any()
+        assert above[i, j, k] == busy[i, j, k + 1:].any()
+
+
+def test_evidence_is_one_inside_a_closed_box_and_zero_on_busy():
+    busy, inside = box_shell((10, 9, 7), (1, 1, 1), (8, 7, 5))
+    e = enclosure_evidence(busy, np.array([X, Y]), PAPER_WEIGHTS)
+    assert e.dtype == np.float32
+    np.testing.assert_allclose(e[inside], 1.0, rtol=0, atol=1e-6)
+    assert (e[busy] == 0).all()
+
+
+def test_evidence_equals_weighted_sum_of_indicators():
+    rng = np.random.default_rng(11)
+    busy = rng.random((7, 6, 8)) < 0.15
+    weights = (0.5, 0.2, 0.1, 0.15, 0.05)
+    e = enclosure_evidence(busy, np.array([X, Y]), weights)
+    for i, j, k in np.ndindex(busy.shape):
+        if busy[i, j, k]:
+            assert e[i, j, k] == 0.0
+            continue
+        below, above = busy[i, j, :k].any(), busy[i, j, k + 1:].any()
+        dom1 = busy[:i, j, k].any() and busy[i + 1:, j, k].any()
+        dom2 = busy[i, :j, k].any() and busy[i, j + 1:, k].any()
+        want = (0.5 * below + 0.2 * above + 0.1 * (below and above) + 0.15 * dom1
+                + 0.05 * dom2) / 1.0
+        assert abs(e[i, j, k] - want) < 1e-6, (i, j, k)
+
+
+def test_evidence_is_normalised_by_the_weight_sum():
+    busy, inside = box_shell((6, 6, 6), (0, 0, 0), (5, 5, 5), ceiling=False)
+    e = enclosure_evidence(busy, np.array([X, Y]), (2.0, 1.0, 1.0, 3.0, 3.0))
+    np.testing.assert_allclose(e[inside], (2.0 + 3.0 + 3.0) / 10.0, atol=1e-6)
+
+
+def test_evidence_along_rotated_directions():
+    # a room whose walls run along 45 deg: dom1/dom2 diagonal see both ways inside it
+    n = 15
+    busy = np.zeros((n, n, 5), dtype=bool)
+    busy[:, :, 0] = busy[:, :, 4] = True
+    ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing='ij')
+    u, v = ii + jj, ii - jj
+    wall = (u == 6) | (u == 22) | (v == -7) | (v == 7)
+    inner = (u > 6) & (u < 22) & (v > -7) & (v < 7)
+    busy[wall] = True
+    d1 = np.array([1.0, 1.0, 0.0]) / np.sqrt(2)
+    d2 = np.array([1.0, -1.0, 0.0]) / np.sqrt(2)
+    e = enclosure_evidence(busy, np.array([d1, d2]), PAPER_WEIGHTS)
+    np.testing.assert_allclose(e[inner][:, 1:4], 1.0, atol=1e-6)
+
+
+def test_hole_closing_fills_a_floor_hole_but_does_not_grow_the_floor():
+    busy = np.zeros((9, 9, 5), dtype=bool)
+    busy[2:7, 2:7, 0] = True
+    busy[4, 4, 0] = False                         # a one-voxel hole
+    below, _ = busy_below_above(busy)
+    assert not below[4, 4, 1]
+    closed = close_holes(below, 1)
+    assert closed[4, 4, 1:].all()
+    added = closed & ~below
+    assert added.sum() == 4 and added[4, 4, 1:].all()  # only the hole's stack, nothing outside
+    np.testing.assert_array_equal(close_holes(below, 0), below)
+
+
+# --- MRF min-cut -----------------------------------------------------------------------------
+
+def test_min_cut_closed_box_is_interior_exactly_inside():
+    busy, inside = box_shell((12, 11, 9), (2, 2, 1), (9, 8, 6))
+    e = enclosure_evidence(busy, np.array([X, Y]), PAPER_WEIGHTS)
+    interior = interior_min_cut(e, ~busy, 0.6)
+    np.testing.assert_array_equal(interior, inside)
+
+
+def test_min_cut_open_box_outside_and_above_are_exterior():
+    # no ceiling and the wall x+ missing
+    shape, lo, hi = (14, 12, 10), (2, 2, 1), (10, 9, 6)
+    busy, inside = box_shell(shape, lo, hi, ceiling=False, walls=('x-', 'y-', 'y+'))
+    e = enclosure_evidence(busy, np.array([X, Y]), PAPER_WEIGHTS)
+    interior = interior_min_cut(e, ~busy, 0.6)
+    outside_footprint = np.ones(shape, dtype=bool)
+    outside_footprint[lo[0]:hi[0] + 1, lo[1]:hi[1] + 1, :] = False
+    above = np.zeros(shape, dtype=bool)
+    above[:, :, hi[2] + 1:] = True
+    assert not interior[outside_footprint].any()
+    assert not interior[above].any()
+    assert not interior[busy].any()
+
+
+def test_min_cut_follows_the_data_term_without_smoothness():
+    rng = np.random.default_rng(4)
+    e = rng.random((5, 6, 4)).astype(np.float32)
+    free = rng.random((5, 6, 4)) < 0.8
+    interior = interior_min_cut(e, free, 0.0)
+    np.testing.assert_array_equal(interior, free & (e > 0.5))
