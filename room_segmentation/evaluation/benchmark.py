@@ -1,0 +1,301 @@
+"""Run the pipeline over a suite and write Markdown tables, JSON and pictures (issue 3, part 4).
+
+For every case: build its scan (simulation or map extrusion), run
+:func:`room_segmentation.core.segment_rooms` with one parameter set, score the labels with
+:func:`.metrics.evaluate_points`, and record a per-stage diagnosis:
+
+* ``interior %``: ground-truth floor cells whose column holds interior free space (§3.1);
+* ``leak %``: interior cells outside every ground-truth room (and not next to one);
+* ``labelled %``: ground-truth floor cells with a room in the room map (§3.3);
+* ``merged``: ground-truth rooms whose best segment is also the best segment of another room;
+* ``split``: ground-truth rooms covered for >= 20 % each by two or more segments.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import json
+import math
+from pathlib import Path
+import statistics
+import time
+from typing import Callable
+
+import numpy as np
+
+from .metrics import FloorMetrics, evaluate_points
+from .suites import Case
+
+QUALITY_BARS = {
+    'rose2': [('precision_micro', '>=', 90.0), ('recall_micro', '>=', 93.0),
+              ('iou_mean_gt', '>=', 78.0)],
+    'ipa': [('room_error_rate_pooled', '<=', 15.0), ('recall_micro', '>=', 90.0)],
+    'synthetic': [('room_error_rate_pooled', '<=', 10.0)],
+}
+"""Suite -> (overall metric, comparison, bar) from issue 3, part 5."""
+
+
+@dataclass
+class CaseResult:
+    """Outcome of one case (metrics in %, times in s, memory in bytes)."""
+
+    name: str
+    tags: tuple[str, ...]
+    n_points: int
+    metrics: FloorMetrics | None
+    seconds: float
+    simulate_seconds: float
+    peak_rss_bytes: int
+    diagnosis: dict = field(default_factory=dict)
+    stages: list[dict] = field(default_factory=list)
+    error: str | None = None
+
+    def to_dict(self) -> dict:
+        return {
+            'name': self.name, 'tags': list(self.tags), 'n_points': self.n_points,
+            'metrics': None if self.metrics is None else self.metrics.to_dict(),
+            'seconds': round(self.seconds, 3), 'simulate_seconds': round(self.simulate_seconds, 3),
+            'peak_rss_bytes': int(self.peak_rss_bytes), 'diagnosis': self.diagnosis,
+            'stages': self.stages, 'error': self.error,
+        }
+
+
+def diagnose(seg, gt: np.ndarray, origin: np.ndarray, cell: float) -> dict:
+    """Per-stage diagnosis of a :class:`~room_segmentation.core.Segmentation` (see module doc)."""
+    from scipy import ndimage
+
+    nx, ny = gt.shape
+    ii, jj = np.meshgrid(np.arange(nx), np.arange(ny), indexing='ij')
+    xy = origin + (np.column_stack([ii.ravel(), jj.ravel()]) + 0.5) * cell
+    vij = seg.grid.cell_of_xy(xy)
+    vx, vy = seg.room_map.shape
+    ok = (vij[:, 0] >= 0) & (vij[:, 0] < vx) & (vij[:, 1] >= 0) & (vij[:, 1] < vy)
+    interior2d = seg.interior_mask.any(axis=2)
+    inter = np.zeros(len(xy), dtype=bool)
+    room = np.full(len(xy), -1, dtype=np.int64)
+    inter[ok] = interior2d[vij[ok, 0], vij[ok, 1]]
+    room[ok] = seg.room_map[vij[ok, 0], vij[ok, 1]]
+    inter, room = inter.reshape(gt.shape), room.reshape(gt.shape)
+    in_gt = gt >= 0
+    near_gt = ndimage.binary_dilation(in_gt, iterations=max(1, int(round(0.5 / cell))))
+    # merges / splits from the overlap of rooms and room-map segments
+    merged = split = 0
+    best_of = {}
+    for g in np.unique(gt[in_gt]):
+        seg_ids, counts = np.unique(room[(gt == g) & (room >= 0)], return_counts=True)
+        if len(seg_ids) == 0:
+            continue
+        best_of[int(g)] = int(seg_ids[np.argmax(counts)])
+        size = int((gt == g).sum())
+        if np.sum(counts >= 0.2 * size) >= 2:
+            split += 1
+    values = list(best_of.values())
+    merged = sum(1 for v in values if values.count(v) > 1)
+    cells_cell = cell * cell
+    return {
+        'interior_pct': round(100.0 * float(inter[in_gt].mean()), 1),
+        'leak_pct': round(100.0 * float((inter & ~near_gt).sum()) / max(1, inter.sum()), 1),
+        'labelled_pct': round(100.0 * float((room[in_gt] >= 0).mean()), 1),
+        'merged': merged,
+        'split': split,
+        'interior_m2': round(float(inter.sum()) * cells_cell, 1),
+    }
+
+
+def run_case(case: Case, params=None, picture: Path | None = None) -> CaseResult:
+    """Simulate, segment and score one case; failures are recorded, not raised."""
+    from ..core import SegmentationError, segment_rooms
+
+    t0 = time.perf_counter()
+    try:
+        scan = case.load()
+    except (OSError, ValueError) as exc:
+        return CaseResult(case.name, case.tags, 0, None, 0.0, 0.0, 0, error=f'load: {exc}')
+    t_sim = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    try:
+        seg = segment_rooms(scan.points, params=params)
+    except SegmentationError as exc:
+        seconds = time.perf_counter() - t1
+        labels = np.full(len(scan.points), -1, dtype=np.int32)
+        metrics = evaluate_points(scan.points, labels, scan.gt_raster, scan.origin, scan.cell,
+                                  gt_labels=scan.gt_labels)
+        return CaseResult(case.name, case.tags, len(scan.points), metrics, seconds, t_sim, 0,
+                          error=f'segment: {exc}')
+    seconds = time.perf_counter() - t1
+    metrics = evaluate_points(scan.points, seg.labels, scan.gt_raster, scan.origin, scan.cell,
+                              gt_labels=scan.gt_labels)
+    diagnosis = diagnose(seg, scan.gt_raster, scan.origin, scan.cell)
+    stages = [{'name': s.name, 'seconds': round(s.seconds, 3),
+               'peak_rss_bytes': int(s.peak_rss_bytes)} for s in seg.stages]
+    peak = max((s.peak_rss_bytes for s in seg.stages), default=0)
+    if picture is not None:
+        from .pictures import comparison_picture
+
+        comparison_picture(picture, seg, scan, title=f'{case.name}: {metrics.n_pred_rooms} '
+                           f'rooms found, {metrics.n_gt_rooms} true')
+    return CaseResult(case.name, case.tags, len(scan.points), metrics, seconds, t_sim, peak,
+                      diagnosis, stages)
+
+
+def _run_one(job: tuple) -> dict:
+    case, params, picture = job
+    return run_case(case, params, picture).to_dict()
+
+
+def run_suite(cases: list[Case], params=None, jobs: int = 1, picture_dir: Path | None = None,
+              pictures: set[str] | None = None,
+              progress: Callable[[str], None] | None = None) -> list[dict]:
+    """Run ``cases`` (``jobs`` in parallel processes) and return one result dict per case."""
+    todo = []
+    for case in cases:
+        pic = None
+        if picture_dir is not None and (pictures is None or case.name in pictures):
+            pic = picture_dir / f'{case.name}.png'
+        todo.append((case, params, pic))
+    results = []
+    if jobs <= 1:
+        for job in todo:
+            results.append(_run_one(job))
+            _report(results[-1], progress)
+        return results
+    import multiprocessing as mp
+
+    with mp.get_context('spawn').Pool(jobs, maxtasksperchild=1) as pool:
+        for result in pool.imap(_run_one, todo):
+            results.append(result)
+            _report(result, progress)
+    return results
+
+
+def _report(result: dict, progress: Callable[[str], None] | None) -> None:
+    if progress is None:
+        return
+    m = result['metrics']
+    if m is None:
+        progress(f'{result["name"]}: failed ({result["error"]})')
+        return
+    progress(f'{result["name"]}: {m["n_pred_rooms"]}/{m["n_gt_rooms"]} rooms, '
+             f'errors {m["room_errors"]}, P {m["precision_micro"]:.1f} R {m["recall_micro"]:.1f}'
+             f' IoU {m["iou_mean_gt"]:.1f}, {result["seconds"]:.1f} s')
+
+
+# ------------------------------------------------------------------------------------------
+# summary and Markdown
+# ------------------------------------------------------------------------------------------
+_MEAN_KEYS = ('precision_micro', 'precision_macro', 'recall_micro', 'recall_macro',
+              'iou_mean_gt', 'room_error_rate', 'ari')
+
+
+def summarize(results: list[dict]) -> dict:
+    """Overall figures: means of the per-map metrics, pooled room error rate, medians of time."""
+    scored = [r for r in results if r['metrics'] is not None]
+    out: dict = {'maps': len(results), 'scored': len(scored)}
+    if not scored:
+        return out
+    for key in _MEAN_KEYS:
+        vals = [r['metrics'][key] for r in scored if r['metrics'][key] is not None]
+        out[key] = round(float(np.mean(vals)), 2) if vals else None
+    gt_rooms = sum(r['metrics']['n_gt_rooms'] for r in scored)
+    errors = sum(r['metrics']['room_errors'] for r in scored)
+    out['n_gt_rooms'] = gt_rooms
+    out['n_pred_rooms'] = sum(r['metrics']['n_pred_rooms'] for r in scored)
+    out['room_errors'] = errors
+    out['room_error_rate_pooled'] = round(100.0 * errors / max(1, gt_rooms), 2)
+    out['seconds_median'] = round(statistics.median(r['seconds'] for r in scored), 2)
+    out['seconds_total'] = round(sum(r['seconds'] for r in scored), 1)
+    out['peak_rss_mib_max'] = round(max(r['peak_rss_bytes'] for r in scored) / 2**20, 0)
+    return out
+
+
+def check_bars(suite: str, summary: dict) -> list[tuple[str, str, float, float | None, bool]]:
+    """(metric, comparison, bar, measured, passed) for each quality bar of ``suite``."""
+    rows = []
+    for key, op, bar in QUALITY_BARS.get(suite, []):
+        value = summary.get(key)
+        ok = value is not None and (value >= bar if op == '>=' else value <= bar)
+        rows.append((key, op, bar, value, bool(ok)))
+    return rows
+
+
+def _fmt(v, digits: int = 1) -> str:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return '-'
+    if isinstance(v, float):
+        return f'{v:.{digits}f}'
+    return str(v)
+
+
+def markdown_report(suite: str, results: list[dict], summary: dict, command: str,
+                    params: dict, picture_links: dict[str, str] | None = None) -> str:
+    """The Markdown page of one benchmark run."""
+    lines = [f'# Benchmark: {suite}', '', f'Reproduce with `{command}`.', '']
+    bars = check_bars(suite, summary)
+    if bars:
+        lines += ['## Quality bars', '', '| metric | bar | measured | |', '|---|---|---|---|']
+        for key, op, bar, value, ok in bars:
+            lines.append(f'| {key} | {op} {bar:g} | {_fmt(value, 2)} | '
+                         f'{"pass" if ok else "FAIL"} |')
+        lines.append('')
+    lines += ['## Overall', '', '| maps | rooms true | rooms found | room errors | error rate '
+              '(pooled) % | error rate (mean) % | precision micro | precision macro | '
+              'recall micro | recall macro | IoU mean gt | ARI | median s | max peak MiB |',
+              '|' + '---|' * 14]
+    s = summary
+    lines.append(f'| {s.get("scored", 0)}/{s.get("maps", 0)} | {_fmt(s.get("n_gt_rooms"))} | '
+                 f'{_fmt(s.get("n_pred_rooms"))} | {_fmt(s.get("room_errors"))} | '
+                 f'{_fmt(s.get("room_error_rate_pooled"))} | {_fmt(s.get("room_error_rate"))} | '
+                 f'{_fmt(s.get("precision_micro"))} | {_fmt(s.get("precision_macro"))} | '
+                 f'{_fmt(s.get("recall_micro"))} | {_fmt(s.get("recall_macro"))} | '
+                 f'{_fmt(s.get("iou_mean_gt"))} | {_fmt(s.get("ari"), 3)} | '
+                 f'{_fmt(s.get("seconds_median"))} | {_fmt(s.get("peak_rss_mib_max"), 0)} |')
+    lines += ['', '## Per map', '',
+              '| map | tags | points | rooms found / true | room errors | precision micro | '
+              'recall micro | IoU mean gt | ARI | s | peak MiB |', '|' + '---|' * 11]
+    for r in results:
+        m = r['metrics']
+        name = r['name']
+        if picture_links and name in picture_links:
+            name = f'[{name}]({picture_links[name]})'
+        if m is None:
+            lines.append(f'| {name} | {" ".join(r["tags"])} | - | failed: {r["error"]} |'
+                         ' | | | | | | |')
+            continue
+        lines.append(
+            f'| {name} | {" ".join(r["tags"])} | {r["n_points"]} | {m["n_pred_rooms"]} / '
+            f'{m["n_gt_rooms"]} | {m["room_errors"]} | {_fmt(m["precision_micro"])} | '
+            f'{_fmt(m["recall_micro"])} | {_fmt(m["iou_mean_gt"])} | {_fmt(m["ari"], 3)} | '
+            f'{_fmt(r["seconds"])} | {_fmt(r["peak_rss_bytes"] / 2**20, 0)} |')
+    lines += ['', '## Per stage (what goes wrong where)', '',
+              'interior % = ground-truth floor covered by interior free space (§3.1); leak % = '
+              'interior area farther than 0.5 m from every ground-truth room; labelled % = '
+              'ground-truth floor with a room in the room map (§3.3); merged / split = '
+              'ground-truth rooms merged with another / split into several segments (§3.3).',
+              '', '| map | interior % | leak % | labelled % | merged | split | note |',
+              '|---|---|---|---|---|---|---|']
+    for r in results:
+        d = r['diagnosis']
+        if not d:
+            lines.append(f'| {r["name"]} | - | - | - | - | - | {r["error"] or ""} |')
+            continue
+        lines.append(f'| {r["name"]} | {d["interior_pct"]} | {d["leak_pct"]} | '
+                     f'{d["labelled_pct"]} | {d["merged"]} | {d["split"]} | '
+                     f'{_diagnosis_note(d)} |')
+    lines += ['', '## Parameters', '', '```json', json.dumps(params, indent=1, sort_keys=True),
+              '```', '']
+    return '\n'.join(lines)
+
+
+def _diagnosis_note(d: dict) -> str:
+    notes = []
+    if d['interior_pct'] < 90:
+        notes.append('interior misses floor (3.1)')
+    if d['leak_pct'] > 10:
+        notes.append('interior leaks outside (3.1)')
+    if d['labelled_pct'] < d['interior_pct'] - 10:
+        notes.append('interior left unlabelled (3.3)')
+    if d['merged']:
+        notes.append('rooms merged (3.3)')
+    if d['split']:
+        notes.append('rooms split (3.3)')
+    return '; '.join(notes)

@@ -1,0 +1,192 @@
+"""The benchmark suites: named cases that each yield a scan with floor-area ground truth.
+
+* ``synthetic``: 24 seeded simulated buildings (10 non-Manhattan, 6 heavily cluttered,
+  3 with missing tripods), ray-cast with :mod:`room_segmentation.simulation`.
+* ``ipa``: the 20 ipa_room_segmentation floor plans, plain and furnished (40 cases).
+* ``rose2``: the 4 ROSE2 laser-SLAM maps.
+
+Map cases read ``DATA/ipa_room_segmentation/test_maps`` and ``DATA/rose2_luperto/full_maps``
+where DATA is ``--data``, ``$ROOM_SEGMENTATION_DATA`` or ``../shared/data`` next to the
+repository; nothing is copied.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import os
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+SUITES = ('synthetic', 'ipa', 'rose2')
+
+IPA_MAPS = (
+    'Freiburg101_scan', 'Freiburg52_scan', 'Freiburg79_scan', 'NLB', 'lab_a_scan', 'lab_b_scan',
+    'lab_c_scan', 'lab_d_scan', 'lab_f_scan', 'lab_intel', 'lab_ipa', 'office_a', 'office_b',
+    'office_c', 'office_d', 'office_e', 'office_f', 'office_g', 'office_h', 'office_i',
+)
+"""The 20 ipa maps with a ``<name>_gt_segmentation.png``."""
+
+ROSE2_MAPS = ('freiburg_building52', 'freiburg_building101', 'g4s_y2', 'map_with_clutter')
+
+
+@dataclass
+class Scan:
+    """What a case gives the benchmark.
+
+    Attributes
+    ----------
+    points : (N, 3) float64 [m]
+    gt_labels : (N,) int32
+        Ground-truth room per point, -1 = none.
+    gt_raster : (nx, ny) int32
+        Ground-truth room per floor cell, -1 = none.
+    origin : (2,) float64 [m]
+        Corner of cell (0, 0) of ``gt_raster``.
+    cell : float [m]
+    """
+
+    points: np.ndarray
+    gt_labels: np.ndarray
+    gt_raster: np.ndarray
+    origin: np.ndarray
+    cell: float
+
+
+@dataclass
+class Case:
+    """One benchmark map: a name, its suite, tags and a loader that builds its scan."""
+
+    name: str
+    suite: str
+    load: Callable[[], Scan]
+    tags: tuple[str, ...] = field(default_factory=tuple)
+
+
+def data_root(explicit: str | Path | None = None) -> Path:
+    """The shared data folder: ``explicit``, ``$ROOM_SEGMENTATION_DATA`` or ../shared/data."""
+    if explicit is not None:
+        return Path(explicit)
+    env = os.environ.get('ROOM_SEGMENTATION_DATA')
+    if env:
+        return Path(env)
+    for base in (Path.cwd(), Path(__file__).resolve().parents[2]):
+        candidate = base.parent / 'shared' / 'data'
+        if candidate.is_dir():
+            return candidate
+    return Path('../shared/data')
+
+
+# ------------------------------------------------------------------------------------------
+# synthetic
+# ------------------------------------------------------------------------------------------
+SYNTHETIC_BUILDINGS: tuple[dict, ...] = (
+    # Manhattan, axis-aligned or turned
+    dict(n_north=3, n_south=2, clutter='normal'),
+    dict(n_north=2, n_south=2, clutter='light', yaw_deg=17.0),
+    dict(n_north=4, n_south=3, clutter='normal'),
+    dict(n_north=3, n_south=0, clutter='light', yaw_deg=-38.0),
+    dict(n_north=2, n_south=1, clutter='none'),
+    dict(n_north=5, n_south=4, clutter='normal', yaw_deg=63.0),
+    dict(n_north=3, n_south=3, clutter='normal', connecting_doors=0.6),
+    dict(n_north=4, n_south=2, clutter='light', corridor_width=2.4),
+    # non-Manhattan: slanted walls (30-60 deg), curved facade, sloped ceilings, any yaw
+    dict(n_north=3, n_south=2, clutter='normal', slant_deg=35.0, yaw_deg=12.0,
+         room_width=(5.5, 7.0)),
+    dict(n_north=2, n_south=2, clutter='normal', slant_deg=40.0, sloped=True,
+         room_width=(6.0, 7.5)),
+    dict(n_north=3, n_south=1, clutter='light', curved_end=2.5, yaw_deg=-25.0),
+    dict(n_north=2, n_south=2, clutter='normal', curved_end=3.0, slant_deg=30.0,
+         sloped=True, room_width=(5.5, 7.0), yaw_deg=41.0),
+    dict(n_north=4, n_south=3, clutter='normal', slant_deg=32.0, room_width=(5.5, 7.0),
+         yaw_deg=73.0),
+    dict(n_north=3, n_south=2, clutter='light', sloped=True, curved_end=2.0, yaw_deg=-61.0),
+    dict(n_north=3, n_south=3, clutter='normal', slant_deg=45.0, room_width=(7.0, 8.5)),
+    dict(n_north=2, n_south=1, clutter='normal', slant_deg=36.0, sloped=True,
+         curved_end=2.5, room_width=(5.5, 7.0), yaw_deg=28.0),
+    dict(n_north=3, n_south=2, clutter='normal', sloped=True, yaw_deg=9.0),
+    dict(n_north=4, n_south=2, clutter='normal', slant_deg=30.0, curved_end=3.5,
+         room_width=(5.5, 7.0), yaw_deg=-14.0),
+    # heavily cluttered
+    dict(n_north=3, n_south=2, clutter='heavy'),
+    dict(n_north=2, n_south=2, clutter='heavy', yaw_deg=33.0),
+    dict(n_north=4, n_south=3, clutter='heavy', sloped=True),
+    dict(n_north=3, n_south=2, clutter='heavy', slant_deg=35.0, room_width=(5.5, 7.0),
+         yaw_deg=-47.0),
+    dict(n_north=3, n_south=1, clutter='heavy', curved_end=2.5),
+    dict(n_north=3, n_south=3, clutter='heavy', yaw_deg=22.0),
+)
+"""Keyword arguments of :func:`room_segmentation.simulation.office_building`, one per case."""
+
+MISSING_SCANNERS = {3: 0.3, 13: 0.3, 19: 0.3}
+"""Synthetic case index -> fraction of tripods dropped (rooms seen only through doors)."""
+
+
+def synthetic_tags(kwargs: dict, index: int) -> tuple[str, ...]:
+    """Descriptive tags of a synthetic case."""
+    tags = []
+    if kwargs.get('slant_deg') or kwargs.get('curved_end'):
+        tags.append('non-manhattan')
+    if kwargs.get('sloped'):
+        tags.append('sloped')
+    if kwargs.get('yaw_deg'):
+        tags.append('turned')
+    if kwargs.get('clutter') == 'heavy':
+        tags.append('heavy-clutter')
+    if index in MISSING_SCANNERS:
+        tags.append('missing-tripods')
+    return tuple(tags)
+
+
+def _synthetic_case(index: int, kwargs: dict, n_points: int) -> Case:
+    def load() -> Scan:
+        from ..simulation import office_building, simulate
+
+        layout = office_building(seed=index, **kwargs)
+        scan = simulate(layout, seed=index, n_points=n_points,
+                        missing_scanners=MISSING_SCANNERS.get(index, 0.0))
+        raster, origin = scan.gt_raster(0.05)
+        return Scan(scan.points, scan.gt_labels, raster, origin, 0.05)
+
+    return Case(f'synthetic_{index:02d}', 'synthetic', load, synthetic_tags(kwargs, index))
+
+
+# ------------------------------------------------------------------------------------------
+# maps
+# ------------------------------------------------------------------------------------------
+def _map_case(name: str, suite: str, map_path: Path, gt_path: Path, fmt: str,
+              tags: tuple[str, ...], seed: int) -> Case:
+    def load() -> Scan:
+        from ..simulation.maps import extrude_map
+
+        for p in (map_path, gt_path):
+            if not p.is_file():
+                raise FileNotFoundError(f'missing data file {p} (set --data)')
+        s = extrude_map(map_path, gt_path, fmt, seed=seed)
+        return Scan(s.points, s.gt_labels, s.gt_raster, s.origin, s.resolution)
+
+    return Case(name, suite, load, tags)
+
+
+def build_suite(name: str, data: str | Path | None = None, n_points: int = 300_000) -> list[Case]:
+    """The cases of suite ``name`` (one of :data:`SUITES`)."""
+    if name == 'synthetic':
+        return [_synthetic_case(i, kw, n_points) for i, kw in enumerate(SYNTHETIC_BUILDINGS)]
+    root = data_root(data)
+    if name == 'ipa':
+        folder = root / 'ipa_room_segmentation' / 'test_maps'
+        cases = []
+        for k, base in enumerate(IPA_MAPS):
+            gt = folder / f'{base}_gt_segmentation.png'
+            cases.append(_map_case(base, 'ipa', folder / f'{base}.png', gt, 'ipa',
+                                   ('plain',), k))
+            cases.append(_map_case(f'{base}_furnitures', 'ipa',
+                                   folder / f'{base}_furnitures.png', gt, 'ipa',
+                                   ('furnished',), k))
+        return cases
+    if name == 'rose2':
+        folder = root / 'rose2_luperto' / 'full_maps'
+        return [_map_case(m, 'rose2', folder / m / '0_Map.png', folder / m / 'gt_used.png',
+                          'rose2', ('slam',), k) for k, m in enumerate(ROSE2_MAPS)]
+    raise ValueError(f'unknown suite {name!r}; choose from {", ".join(SUITES)}')

@@ -1,0 +1,374 @@
+"""Real 2D building maps with room ground truth, extruded to a 3D scan (issue 3, part 2).
+
+A map image (free / occupied / unknown pixels, 0.05 m each) becomes a building: occupied pixels
+become walls up to the ceiling, small occupied blobs and blobs detached from the main wall
+structure become low furniture, floor and ceiling cover the free space (unknown pixels get
+nothing).  The mesh is then scanned by the same ray-casting scanner as the synthetic buildings,
+from tripods placed inside the ground-truth rooms.  The ground-truth image gives a room id per
+2D cell, carried to every scanned point.
+
+Raster convention (as everywhere in the package): ``raster[i, j]`` is the cell with x index i
+and y index j, x to the right and y up, so image pixel (row r, column c) is cell
+(c, height - 1 - r); cell (i, j) covers x in [i * res, (i + 1) * res).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .geometry import MeshBuilder, TriangleMesh
+from .scanner import ScannerModel, raycast
+
+RESOLUTION = 0.05
+"""Metres per pixel of the ipa and ROSE2 maps."""
+
+MAP_FORMATS = ('ipa', 'rose2')
+
+
+@dataclass(frozen=True)
+class ExtrusionParams:
+    """How a 2D map is turned into 3D.
+
+    Attributes
+    ----------
+    ceiling_height : float [m]
+    furniture_height : float [m]
+        Height of occupied blobs classed as furniture.
+    min_wall_area : float [m2]
+        Occupied blobs smaller than this (and shorter than ``min_wall_length``) are furniture.
+    min_wall_length : float [m]
+        Blobs whose bounding-box diagonal reaches this are walls however thin.
+    main_structure_fraction : float
+        Blobs smaller than this fraction of the largest blob are furniture too (detached from
+        the main wall structure); 0 = off.
+    wall_band : float [m]
+        ipa maps only: non-free pixels within this distance of free space are walls, the rest
+        is unknown (their walls are drawn in a grey close to the background grey).
+    points_per_m2 : float [1/m2]
+        Scan density: points per square metre of free floor.
+    area_per_scanner : float [m2]
+        One tripod per this much room floor (1..4 per room).
+    """
+
+    ceiling_height: float = 2.6
+    furniture_height: float = 0.8
+    min_wall_area: float = 0.5
+    min_wall_length: float = 1.5
+    main_structure_fraction: float = 0.0
+    wall_band: float = 0.3
+    points_per_m2: float = 1200.0
+    area_per_scanner: float = 40.0
+
+
+@dataclass
+class MapScan:
+    """A map extruded to 3D and scanned.
+
+    Attributes
+    ----------
+    points : (N, 3) float64 [m]
+    gt_labels : (N,) int32
+        Ground-truth room per point, -1 = none.
+    gt_raster : (nx, ny) int32
+        Ground-truth room per 2D cell, -1 = none.
+    free : (nx, ny) bool
+        Free cells of the map.
+    origin : (2,) float64 [m]
+        Corner of cell (0, 0) (always 0, 0).
+    resolution : float [m]
+    scanner_positions : (S, 3) float64 [m]
+    mesh : TriangleMesh
+    """
+
+    points: np.ndarray
+    gt_labels: np.ndarray
+    gt_raster: np.ndarray
+    free: np.ndarray
+    origin: np.ndarray
+    resolution: float
+    scanner_positions: np.ndarray
+    mesh: TriangleMesh
+
+    @property
+    def n_rooms(self) -> int:
+        return int(len(np.unique(self.gt_raster[self.gt_raster >= 0])))
+
+
+# ------------------------------------------------------------------------------------------
+# Reading maps and ground truth
+# ------------------------------------------------------------------------------------------
+def _read_grey(path: str | Path) -> np.ndarray:
+    from PIL import Image
+
+    try:
+        with Image.open(path) as im:
+            return np.asarray(im.convert('L'), dtype=np.uint8)
+    except (OSError, ValueError) as exc:
+        raise ValueError(f'cannot read map image {path}: {exc}') from None
+
+
+def _to_cells(image: np.ndarray) -> np.ndarray:
+    """Image (rows, cols) -> raster (nx, ny) with x right and y up."""
+    return np.ascontiguousarray(image[::-1].T)
+
+
+def read_occupancy(path: str | Path, fmt: str,
+                   params: ExtrusionParams = ExtrusionParams()) -> tuple[np.ndarray, np.ndarray]:
+    """Free and occupied masks (nx, ny) bool of a map image; the rest is unknown.
+
+    'rose2': free >= 250; occupied = darker than the unknown grey (the most common non-free
+    value: 153 or 205) by more than 10 grey levels, and at least every pixel < 100 (the maps
+    are blurred, anti-aliased SLAM maps).
+    'ipa': free > 250; walls are the non-free pixels within ``params.wall_band`` of free space.
+    """
+    from scipy import ndimage
+
+    grey = _to_cells(_read_grey(path))
+    if fmt == 'rose2':
+        free = grey >= 250
+        unknown_grey = int(np.argmax(np.bincount(grey[~free].ravel(), minlength=256)))
+        return free, grey < max(100, unknown_grey - 10)
+    if fmt == 'ipa':
+        free = grey > 250
+        band = ndimage.distance_transform_edt(~free) * RESOLUTION <= params.wall_band
+        return free, band & ~free
+    raise ValueError(f'map format must be one of {MAP_FORMATS}, got {fmt!r}')
+
+
+def read_ground_truth(path: str | Path, fmt: str, shape: tuple[int, int] | None = None,
+                      free: np.ndarray | None = None) -> np.ndarray:
+    """Ground-truth room id per cell (nx, ny) int32, -1 = no room.
+
+    'ipa': white (> 250) regions separated by black lines, 8-connected flood fill, regions
+    under 100 px ignored.  'rose2': one room per colour, black = none, colours under 200 px
+    ignored.  With ``shape`` (the map's), a +-1 px size difference is fixed by the shift that
+    puts most room cells on free map cells.
+    """
+    from PIL import Image
+    from scipy import ndimage
+
+    try:
+        with Image.open(path) as im:
+            rgb = np.asarray(im.convert('RGB'), dtype=np.uint8)
+    except (OSError, ValueError) as exc:
+        raise ValueError(f'cannot read ground-truth image {path}: {exc}') from None
+    if fmt == 'ipa':
+        white = rgb.min(axis=2) > 250
+        lab, n = ndimage.label(white, structure=np.ones((3, 3), dtype=bool))
+        counts = np.bincount(lab.ravel(), minlength=n + 1)
+        keep = np.flatnonzero(counts >= 100)
+        keep = keep[keep > 0]
+        lut = np.full(n + 1, -1, dtype=np.int32)
+        lut[keep] = np.arange(len(keep), dtype=np.int32)
+        rooms = lut[lab]
+    elif fmt == 'rose2':
+        key = (rgb[..., 0].astype(np.int64) << 16) | (rgb[..., 1].astype(np.int64) << 8) | \
+            rgb[..., 2]
+        black = rgb.max(axis=2) < 20
+        ids, inv, counts = np.unique(key.ravel(), return_inverse=True, return_counts=True)
+        valid = (counts >= 200) & ~np.isin(ids, np.unique(key[black]))
+        lut = np.full(len(ids), -1, dtype=np.int32)
+        lut[valid] = np.arange(valid.sum(), dtype=np.int32)
+        rooms = lut[inv].reshape(key.shape)
+    else:
+        raise ValueError(f'map format must be one of {MAP_FORMATS}, got {fmt!r}')
+    raster = _to_cells(rooms)
+    if shape is not None and raster.shape != tuple(shape):
+        raster = _align(raster, tuple(shape), free)
+    return raster
+
+
+def _align(raster: np.ndarray, shape: tuple[int, int], free: np.ndarray | None) -> np.ndarray:
+    """Fit ``raster`` into ``shape`` (sizes within +-2 px) at the best of the small shifts."""
+    if any(abs(a - b) > 2 for a, b in zip(raster.shape, shape)):
+        raise ValueError(f'ground truth {raster.shape} and map {shape} differ by more than 2 px')
+    best, best_score = None, -1
+    for di in range(-2, 3):
+        for dj in range(-2, 3):
+            out = np.full(shape, -1, dtype=np.int32)
+            src_i0, dst_i0 = max(0, -di), max(0, di)
+            src_j0, dst_j0 = max(0, -dj), max(0, dj)
+            ni = min(raster.shape[0] - src_i0, shape[0] - dst_i0)
+            nj = min(raster.shape[1] - src_j0, shape[1] - dst_j0)
+            if ni <= 0 or nj <= 0:
+                continue
+            out[dst_i0:dst_i0 + ni, dst_j0:dst_j0 + nj] = \
+                raster[src_i0:src_i0 + ni, src_j0:src_j0 + nj]
+            score = int(((out >= 0) & free).sum()) if free is not None else -abs(di) - abs(dj)
+            if score > best_score:
+                best, best_score = out, score
+    return best
+
+
+# ------------------------------------------------------------------------------------------
+# Mesh
+# ------------------------------------------------------------------------------------------
+def classify_occupied(occupied: np.ndarray, params: ExtrusionParams = ExtrusionParams()
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Split occupied cells (nx, ny) bool into walls and low furniture.
+
+    Blobs are 8-connected after closing 0.1 m gaps.  A blob is a wall when its area is at least
+    ``min_wall_area`` or its bounding box is at least ``min_wall_length`` long, and it is not
+    smaller than ``main_structure_fraction`` of the largest blob; every other blob is furniture.
+    """
+    from scipy import ndimage
+
+    grown = ndimage.binary_dilation(occupied, iterations=2)
+    lab, n = ndimage.label(grown, structure=np.ones((3, 3), dtype=bool))
+    area = np.bincount(lab[occupied], minlength=n + 1) * RESOLUTION ** 2
+    area[0] = 0.0
+    length = np.zeros(n + 1)
+    for k, sl in enumerate(ndimage.find_objects(lab), start=1):
+        if sl is not None:
+            length[k] = np.hypot(sl[0].stop - sl[0].start, sl[1].stop - sl[1].start) * RESOLUTION
+    big = (area >= params.min_wall_area) | (length >= params.min_wall_length)
+    is_wall = big & (area >= params.main_structure_fraction * area.max())
+    is_wall[0] = False
+    walls = occupied & is_wall[lab]
+    return walls, occupied & ~walls
+
+
+def rectangles(mask: np.ndarray) -> np.ndarray:
+    """Cover ``mask`` (nx, ny) bool by disjoint axis-aligned rectangles.
+
+    Runs of cells along y are merged with identical runs in the next x column.
+
+    Returns
+    -------
+    (R, 4) int64
+        ``i0, j0, i1, j1`` with cells i0 <= i < i1, j0 <= j < j1.
+    """
+    mask = np.asarray(mask, dtype=bool)
+    open_runs: dict[tuple[int, int], int] = {}
+    out: list[list[int]] = []
+    for i in range(mask.shape[0] + 1):
+        col = mask[i] if i < mask.shape[0] else np.zeros(mask.shape[1], dtype=bool)
+        padded = np.concatenate([[False], col, [False]])
+        edges = np.flatnonzero(padded[1:] != padded[:-1])
+        runs = set(zip(edges[0::2].tolist(), edges[1::2].tolist()))
+        for run in list(open_runs):
+            if run not in runs:
+                out.append([open_runs.pop(run), run[0], i, run[1]])
+        for run in runs:
+            open_runs.setdefault(run, i)
+    return np.asarray(out, dtype=np.int64).reshape(-1, 4)
+
+
+def extrusion_mesh(free: np.ndarray, walls: np.ndarray, furniture: np.ndarray,
+                   params: ExtrusionParams = ExtrusionParams()) -> TriangleMesh:
+    """Walls, furniture, floor and ceiling as boxes and quads (owner -1: ground truth is 2D)."""
+    mb = MeshBuilder()
+    r = RESOLUTION
+    h = params.ceiling_height
+    for mask, height in ((walls, h), (furniture, params.furniture_height)):
+        for i0, j0, i1, j1 in rectangles(mask):
+            mb.add_box(((i0 + i1) * r / 2, (j0 + j1) * r / 2), ((i1 - i0) * r, (j1 - j0) * r,
+                       height), 0.0, 0.0, -1)
+    for i0, j0, i1, j1 in rectangles(free | furniture):
+        x0, y0, x1, y1 = i0 * r, j0 * r, i1 * r, j1 * r
+        for z in (0.0, h):
+            mb.add_quad(np.array([[x0, y0, z], [x1, y0, z], [x1, y1, z], [x0, y1, z]]), -1)
+    return mb.build()
+
+
+def place_map_scanners(gt: np.ndarray, free: np.ndarray, params: ExtrusionParams,
+                       rng: np.random.Generator, height: float = 1.5) -> np.ndarray:
+    """Tripods (S, 3) [m]: in each ground-truth room, the free cells farthest from obstacles.
+
+    One tripod per ``area_per_scanner`` of room floor, 1 to 4 per room, spread apart.
+    """
+    from scipy import ndimage
+
+    clearance = ndimage.distance_transform_edt(free) * RESOLUTION
+    out = []
+    for room in np.unique(gt[gt >= 0]):
+        cells = np.argwhere((gt == room) & free)
+        if len(cells) == 0:
+            continue
+        area = len(cells) * RESOLUTION ** 2
+        count = int(np.clip(np.ceil(area / params.area_per_scanner), 1, 4))
+        c = clearance[cells[:, 0], cells[:, 1]]
+        good = cells[c >= min(0.5, 0.6 * c.max())]
+        chosen = [cells[int(np.argmax(c))]]
+        while len(chosen) < count and len(good) > 1:
+            d = np.min(np.linalg.norm(good[:, None, :] - np.asarray(chosen)[None], axis=-1),
+                       axis=1)
+            if d.max() * RESOLUTION < 2.0:
+                break
+            chosen.append(good[int(np.argmax(d))])
+        for ij in chosen:
+            jitter = rng.uniform(-0.2, 0.2, 2) * RESOLUTION
+            out.append([(ij[0] + 0.5) * RESOLUTION + jitter[0],
+                        (ij[1] + 0.5) * RESOLUTION + jitter[1], height])
+    return np.asarray(out, dtype=np.float64).reshape(-1, 3)
+
+
+def point_ground_truth(points: np.ndarray, origins: np.ndarray, gt: np.ndarray,
+                       step_back: float = 0.1, snap: float = 0.3) -> np.ndarray:
+    """Room id (N,) of each scanned point from the 2D ground truth.
+
+    A point is moved ``step_back`` [m] back along its ray (towards its scanner ``origins`` :
+    (N, 3)), so a wall point takes the room it faces; a point that then still falls on a cell
+    of no room takes the nearest room cell within ``snap`` [m], else -1.
+    """
+    from scipy import ndimage
+
+    ray = points - origins
+    norm = np.maximum(np.linalg.norm(ray, axis=1, keepdims=True), 1e-9)
+    back = points - step_back * ray / norm
+    ij = np.floor(back[:, :2] / RESOLUTION).astype(np.int64)
+    ij[:, 0] = np.clip(ij[:, 0], 0, gt.shape[0] - 1)
+    ij[:, 1] = np.clip(ij[:, 1], 0, gt.shape[1] - 1)
+    dist, (ni, nj) = ndimage.distance_transform_edt(gt < 0, return_indices=True)
+    snapped = np.where(dist * RESOLUTION <= snap, gt[ni, nj], -1).astype(np.int32)
+    return snapped[ij[:, 0], ij[:, 1]]
+
+
+def extrude_map(map_path: str | Path, gt_path: str | Path, fmt: str, seed: int = 0,
+                params: ExtrusionParams | None = None, scanner: ScannerModel | None = None,
+                missing_scanners: float = 0.0, n_points: int | None = None) -> MapScan:
+    """Turn a 2D map and its ground-truth image into a scanned 3D building.
+
+    Parameters
+    ----------
+    map_path, gt_path : path
+        The occupancy map and its ground-truth image (see ../shared/data/README.md).
+    fmt : 'ipa' or 'rose2'
+        Pixel conventions of the dataset.
+    seed : int
+        Seed of the scan (tripod jitter, dropped tripods, ray phase, range noise).
+    params : ExtrusionParams, optional
+    scanner : ScannerModel, optional
+    missing_scanners : float in [0, 1)
+        Fraction of tripods dropped at random.
+    n_points : int, optional
+        Number of points; default ``params.points_per_m2`` times the free floor area.
+
+    Returns
+    -------
+    MapScan
+    """
+    if fmt not in MAP_FORMATS:
+        raise ValueError(f'map format must be one of {MAP_FORMATS}, got {fmt!r}')
+    params = ExtrusionParams() if params is None else params
+    scanner = ScannerModel() if scanner is None else scanner
+    rng = np.random.default_rng(seed)
+    free, occupied = read_occupancy(map_path, fmt, params)
+    gt = read_ground_truth(gt_path, fmt, shape=free.shape, free=free)
+    walls, furniture = classify_occupied(occupied, params)
+    mesh = extrusion_mesh(free, walls, furniture, params)
+    positions = place_map_scanners(gt, free, params, rng)
+    if len(positions) == 0:
+        raise ValueError(f'{gt_path}: no ground-truth room overlaps the free space of the map')
+    if missing_scanners > 0 and len(positions) > 1:
+        keep = rng.random(len(positions)) >= missing_scanners
+        keep[rng.integers(len(positions))] = True
+        positions = positions[keep]
+    if n_points is None:
+        n_points = int(params.points_per_m2 * free.sum() * RESOLUTION ** 2)
+    pts, _, which = raycast(mesh, positions, n_points, scanner, rng)
+    labels = point_ground_truth(pts, positions[which], gt)
+    return MapScan(pts, labels, gt, free, np.zeros(2), RESOLUTION, positions, mesh)
