@@ -242,7 +242,8 @@ def build_report(input_path: Path, points: np.ndarray, segmentation, up: str,
     -------
     dict
         JSON-serialisable: version, input, rooms (id, point count, floor area [m2], centroid,
-        box), per-stage and total time [s] and peak memory [bytes], parameters.
+        box), per-stage and total time [s] and peak memory [bytes], parameters.  The caller
+        adds ``total.wall_seconds`` (reading + segmenting, before the outputs are written).
     """
     from .io.axes import box_from_z_up, from_z_up
 
@@ -366,13 +367,13 @@ def segment_command(args: argparse.Namespace) -> SegmentRun:
     segmentation = segment_rooms(to_z_up(points, args.up), params, progress=log)
     report = build_report(Path(args.input), points, segmentation, args.up,
                           {'read': read_seconds})
-    run = SegmentRun(points, segmentation, report)
     write_start = time.perf_counter()
+    report['total']['wall_seconds'] = round(write_start - start, 4)
+    run = SegmentRun(points, segmentation, report)
     run.written = write_outputs(outputs, _writers(run))
     if run.written:
         log(f'wrote {len(run.written)} file(s): {time.perf_counter() - write_start:.2f} s')
     run.seconds = time.perf_counter() - start
-    report['total']['wall_seconds'] = round(run.seconds, 4)
     return run
 
 

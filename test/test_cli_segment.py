@@ -1,0 +1,163 @@
+"""End-to-end ``room-segmentation segment`` on a small synthetic two-room building."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+from PIL import Image
+import pytest
+
+from room_segmentation import __version__, cli
+from room_segmentation.core import SegmentationParams
+from room_segmentation.io import read_points, write_ply
+from room_segmentation.render.palette import room_colours
+
+PLY_ROW = np.dtype([('x', '<f4'), ('y', '<f4'), ('z', '<f4'), ('room_id', '<i4'),
+                    ('red', 'u1'), ('green', 'u1'), ('blue', 'u1')])
+
+
+def two_room_building(seed: int = 0, density: float = 250.0):
+    """Two 5 m x 4 m x 2.6 m rooms side by side, a 0.9 m x 2 m door in the shared wall.
+
+    Surfaces are sampled uniformly (``density`` points per m2) with 5 mm noise.
+
+    Returns
+    -------
+    points : (N, 3) float64 [m], z up
+    gt : (N,) int32
+        0 = west room (x < 5 m), 1 = east room.
+    """
+    rng = np.random.default_rng(seed)
+    width, depth, height = 10.0, 4.0, 2.6
+
+    def sample(area, corner, du, dv):
+        u = rng.random((int(area * density), 2))
+        return np.asarray(corner) + u[:, :1] * np.asarray(du) + u[:, 1:] * np.asarray(dv)
+
+    surfaces = [sample(width * depth, (0, 0, z), (width, 0, 0), (0, depth, 0))
+                for z in (0.0, height)]
+    surfaces += [sample(width * height, (0, y, 0), (width, 0, 0), (0, 0, height))
+                 for y in (0.0, depth)]
+    surfaces += [sample(depth * height, (x, 0, 0), (0, depth, 0), (0, 0, height))
+                 for x in (0.0, width, 4.9, 5.1)]
+    points = np.concatenate(surfaces)
+    in_door = ((np.abs(points[:, 0] - 5.0) < 0.2) & (points[:, 1] > 1.5)
+               & (points[:, 1] < 2.4) & (points[:, 2] < 2.0))
+    points = points[~in_door] + rng.normal(0.0, 0.005, size=(int((~in_door).sum()), 3))
+    return points, (points[:, 0] > 5.0).astype(np.int32)
+
+
+@pytest.fixture(scope='module')
+def building(tmp_path_factory):
+    folder = tmp_path_factory.mktemp('building')
+    points, gt = two_room_building()
+    write_ply(folder / 'building.ply', points, double=True)
+    return folder, points, gt
+
+
+def _segment(folder, *extra):
+    args = [sys.executable, '-m', 'room_segmentation.cli', 'segment', 'building.ply',
+            '-o', 'out/rooms.ply', '--labels', 'out/labels.npy', '--pf-map', 'out/pf.png',
+            '--room-map', 'out/rooms.png', '--report', 'out/report.json', *extra]
+    (folder / 'out').mkdir(exist_ok=True)
+    return subprocess.run(args, cwd=folder, capture_output=True, text=True, timeout=600)
+
+
+def _png_size(path):
+    with Image.open(path) as image:
+        assert image.format == 'PNG'
+        image.load()
+        return image.size
+
+
+@pytest.mark.slow
+def test_segment_writes_every_output_consistently(building):
+    folder, points, gt = building
+    result = _segment(folder, '--voxel-size', '0.2')
+    assert result.returncode == 0, result.stderr
+    out = folder / 'out'
+    assert sorted(os.listdir(out)) == ['labels.npy', 'pf.png', 'report.json', 'rooms.ply',
+                                       'rooms.png']
+    # stdout: one summary line; stderr: progress lines only
+    assert len(result.stdout.splitlines()) == 1 and 'rooms' in result.stdout
+    progress = result.stderr.splitlines()
+    assert progress and all(line.startswith('[room-segmentation] ') for line in progress)
+
+    labels = np.load(out / 'labels.npy')
+    assert labels.dtype == np.int32 and labels.shape == (len(points),)
+    head, body = (out / 'rooms.ply').read_bytes().split(b'end_header\n', 1)
+    assert f'element vertex {len(points)}'.encode() in head
+    rows = np.frombuffer(body, dtype=PLY_ROW)
+    assert len(rows) == len(points)
+    np.testing.assert_array_equal(rows['room_id'], labels)
+    np.testing.assert_array_equal(np.column_stack([rows['red'], rows['green'], rows['blue']]),
+                                  room_colours(labels))
+    np.testing.assert_array_equal(read_points(out / 'rooms.ply'),
+                                  points.astype(np.float32).astype(np.float64))
+
+    report = json.loads((out / 'report.json').read_text())
+    ids = sorted(np.unique(labels[labels >= 0]).tolist())
+    assert report['n_rooms'] == len(report['rooms']) == len(ids) >= 1
+    assert [room['id'] for room in report['rooms']] == ids
+    for room in report['rooms']:
+        assert room['point_count'] == int((labels == room['id']).sum())
+        np.testing.assert_allclose(room['centroid'], points[labels == room['id']].mean(0),
+                                   atol=1e-3)
+        assert room['area_m2'] > 0
+    assert report['labelled_point_count'] == int((labels >= 0).sum())
+    assert report['input'] == {'path': 'building.ply', 'point_count': len(points),
+                               'finite_point_count': len(points), 'up_axis': 'z'}
+    assert report['room_segmentation_version'] == __version__
+    assert report['params'] == SegmentationParams(voxel_size=0.2).to_dict()
+    assert [s['name'] for s in report['stages']] and all(
+        s['seconds'] >= 0 and s['peak_rss_bytes'] > 0 for s in report['stages'])
+    assert report['total']['wall_seconds'] >= report['total']['pipeline_seconds'] > 0
+
+    assert _png_size(out / 'pf.png') == (1000, 800)
+    assert _png_size(out / 'rooms.png') == (1000, 800)
+    with Image.open(out / 'pf.png') as image:
+        assert len(np.unique(np.asarray(image.convert('RGB')).reshape(-1, 3), axis=0)) > 50
+
+
+@pytest.mark.slow
+def test_y_up_input_gives_the_same_labels_per_input_point(building, tmp_path):
+    folder, points, _ = building
+    z_up = cli.main(['segment', str(folder / 'building.ply'), '--labels',
+                     str(tmp_path / 'z.npy'), '--quiet'])
+    y_up_points = np.column_stack([points[:, 0], points[:, 2], -points[:, 1]])  # y is up
+    np.save(tmp_path / 'y_up.npy', y_up_points)
+    y_up = cli.main(['segment', str(tmp_path / 'y_up.npy'), '--up', 'y', '--labels',
+                     str(tmp_path / 'y.npy'), '--report', str(tmp_path / 'y.json'), '--quiet'])
+    assert z_up == y_up == 0
+    np.testing.assert_array_equal(np.load(tmp_path / 'y.npy'), np.load(tmp_path / 'z.npy'))
+    report = json.loads((tmp_path / 'y.json').read_text())
+    labels = np.load(tmp_path / 'y.npy')
+    for room in report['rooms']:  # reported in the input (y-up) frame
+        np.testing.assert_allclose(room['centroid'],
+                                   y_up_points[labels == room['id']].mean(0), atol=1e-3)
+
+
+@pytest.mark.slow
+def test_config_file_in_ros_layout_and_flag_override(building, tmp_path):
+    folder, points, _ = building
+    config = tmp_path / 'params.yaml'
+    config.write_text('room_segmentation:\n  ros__parameters:\n    voxel_size: 0.25\n'
+                      '    min_room_area: 2.0\n    up_axis: z\n    publish_markers: true\n')
+    args = ['segment', str(folder / 'building.ply'), '--config', str(config), '--quiet']
+    assert cli.main(args + ['--report', str(tmp_path / 'a.json')]) == 0
+    params = json.loads((tmp_path / 'a.json').read_text())['params']
+    assert params['voxel_size'] == 0.25 and params['min_room_area'] == 2.0
+    assert cli.main(args + ['--voxel-size', '0.3', '--report', str(tmp_path / 'b.json')]) == 0
+    params = json.loads((tmp_path / 'b.json').read_text())['params']
+    assert params['voxel_size'] == 0.3 and params['min_room_area'] == 2.0
+
+
+def test_quiet_suppresses_progress(building, tmp_path):
+    folder, _, _ = building
+    result = subprocess.run([sys.executable, '-m', 'room_segmentation.cli', 'segment',
+                             str(folder / 'building.ply'), '--voxel-size', '0.3', '--quiet'],
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0 and result.stderr == ''
+    assert len(result.stdout.splitlines()) == 1
