@@ -43,6 +43,11 @@ def room_colours(room_ids: np.ndarray) -> np.ndarray:
         RGB per id; grey (128, 128, 128) for negative ids.
     """
     ids = np.asarray(room_ids).astype(np.int64).ravel()
+    unique, inverse = np.unique(ids, return_inverse=True)  # few rooms, many points
+    return _colours_of_unique(unique)[inverse.ravel()]
+
+
+def _colours_of_unique(ids: np.ndarray) -> np.ndarray:
     colours = np.empty((len(ids), 3), dtype=np.uint8)
     labelled = ids >= 0
     k = ids[labelled]
