@@ -210,7 +210,7 @@ def _planned_outputs(args: argparse.Namespace) -> dict[str, Path]:
 
 
 def _check_writable(path: Path) -> None:
-    folder = path.parent if str(path.parent) else Path('.')
+    folder = path.parent
     if not folder.is_dir():
         raise CliError(f'cannot write {path}: folder {folder} does not exist')
     if not os.access(folder, os.W_OK | os.X_OK):
@@ -281,6 +281,17 @@ def build_report(input_path: Path, points: np.ndarray, segmentation, up: str,
     }
 
 
+def _json_safe(value: Any) -> Any:
+    """``value`` with NaN/inf floats replaced by None (strict JSON has no NaN)."""
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value
+
+
 def _writers(run: SegmentRun) -> dict[str, Callable[[Path], None]]:
     from .io import write_labelled_ply, write_labels_npy
     from .render import render_pf_map, render_room_map
@@ -288,7 +299,7 @@ def _writers(run: SegmentRun) -> dict[str, Callable[[Path], None]]:
     seg = run.segmentation
 
     def report(path: Path) -> None:
-        path.write_text(json.dumps(run.report, indent=2) + '\n')
+        path.write_text(json.dumps(_json_safe(run.report), indent=2, allow_nan=False) + '\n')
 
     return {
         'output': lambda path: write_labelled_ply(path, run.points, seg.labels),
@@ -320,25 +331,18 @@ def write_outputs(outputs: dict[str, Path], writers: dict[str, Callable[[Path], 
     try:
         for dest, path in outputs.items():
             current = path
-            tmp = temporary_sibling(path)
-            staged.append((tmp, path))
-            writers[dest](tmp)
+            staged.append((temporary_sibling(path), path))
+            writers[dest](staged[-1][0])
         for tmp, path in staged:
             current = path
             os.replace(tmp, path)
             done.append(path)
-    except (OSError, ValueError, MemoryError) as exc:
-        for tmp, _ in staged:
-            remove_quietly(tmp)
-        for path in done:
-            remove_quietly(path)
-        detail = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
-        raise CliError(f'cannot write {current}: {_one_line(detail)}') from None
-    except BaseException:
-        for tmp, _ in staged:
-            remove_quietly(tmp)
-        for path in done:
-            remove_quietly(path)
+    except BaseException as exc:
+        for leftover in [tmp for tmp, _ in staged] + done:
+            remove_quietly(leftover)
+        if isinstance(exc, (OSError, ValueError, MemoryError)):
+            detail = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
+            raise CliError(f'cannot write {current}: {_one_line(detail)}') from None
         raise
     return done
 

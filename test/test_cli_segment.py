@@ -161,3 +161,8 @@ def test_quiet_suppresses_progress(building, tmp_path):
                             capture_output=True, text=True, timeout=600)
     assert result.returncode == 0 and result.stderr == ''
     assert len(result.stdout.splitlines()) == 1
+
+
+def test_report_json_is_strict():
+    report = {'rooms': [{'centroid': [float('nan'), 1.0, float('inf')]}], 'n': 2}
+    assert cli._json_safe(report) == {'rooms': [{'centroid': [None, 1.0, None]}], 'n': 2}
