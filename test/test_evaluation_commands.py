@@ -1,0 +1,106 @@
+"""`room-segmentation evaluate` and `benchmark` as subprocesses: outputs, numbers, errors."""
+
+import json
+from pathlib import Path
+import subprocess
+import sys
+
+import numpy as np
+from PIL import Image
+import pytest
+
+from room_segmentation.io import write_labelled_ply
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _cli(*args, cwd=None):
+    return subprocess.run([sys.executable, '-m', 'room_segmentation.cli', *map(str, args)],
+                          capture_output=True, text=True, cwd=cwd or REPO, timeout=600)
+
+
+def _two_room_cloud():
+    rng = np.random.default_rng(0)
+    xy = rng.random((30000, 2)) * [4.0, 2.0]
+    pts = np.column_stack([xy, rng.random(len(xy)) * 2.5])
+    gt = (xy[:, 0] >= 2.0).astype(np.int32)
+    return pts, gt
+
+
+def test_evaluate_labelled_ply_against_per_point_ground_truth(tmp_path):
+    pts, gt = _two_room_cloud()
+    merged = np.zeros_like(gt)
+    write_labelled_ply(tmp_path / 'pred.ply', pts, merged)
+    np.save(tmp_path / 'gt.npy', gt)
+    r = _cli('evaluate', tmp_path / 'pred.ply', tmp_path / 'gt.npy', '--json',
+             tmp_path / 'm.json')
+    assert r.returncode == 0, r.stderr
+    assert 'room errors: 2' in r.stdout and 'precision micro %: 50.00' in r.stdout
+    m = json.loads((tmp_path / 'm.json').read_text())
+    assert m['n_gt_rooms'] == 2 and m['n_pred_rooms'] == 1
+    assert m['recall_micro'] == pytest.approx(100.0) and m['ari'] == pytest.approx(0.0)
+
+
+def test_evaluate_labels_npy_with_points_against_a_gt_image(tmp_path):
+    pts, gt = _two_room_cloud()
+    np.save(tmp_path / 'labels.npy', gt)
+    np.save(tmp_path / 'points.npy', pts)
+    img = np.zeros((40, 80), np.uint8)                  # rows = y from the top, 0.05 m pixels
+    img[:, :39] = 255
+    img[:, 41:] = 255
+    Image.fromarray(img).save(tmp_path / 'gt.png')
+    r = _cli('evaluate', tmp_path / 'labels.npy', tmp_path / 'gt.png', '--points',
+             tmp_path / 'points.npy', '--gt-format', 'ipa')
+    assert r.returncode == 0, r.stderr
+    assert 'room errors: 0' in r.stdout and 'IoU mean gt %: 100.00' in r.stdout
+
+
+@pytest.mark.parametrize('case', ['missing', 'no_points', 'length', 'bad_gt'])
+def test_evaluate_errors_are_one_line(tmp_path, case):
+    pts, gt = _two_room_cloud()
+    np.save(tmp_path / 'labels.npy', gt)
+    np.save(tmp_path / 'points.npy', pts)
+    np.save(tmp_path / 'gt.npy', gt)
+    args = {
+        'missing': ['evaluate', tmp_path / 'nope.ply', tmp_path / 'gt.npy'],
+        'no_points': ['evaluate', tmp_path / 'labels.npy', tmp_path / 'gt.npy'],
+        'length': ['evaluate', tmp_path / 'labels.npy', tmp_path / 'gt.npy', '--points',
+                   tmp_path / 'short.npy'],
+        'bad_gt': ['evaluate', tmp_path / 'labels.npy', tmp_path / 'gt.txt', '--points',
+                   tmp_path / 'points.npy'],
+    }[case]
+    np.save(tmp_path / 'short.npy', pts[:10])
+    (tmp_path / 'gt.txt').write_text('0 1\n')
+    r = _cli(*args, '--json', tmp_path / 'out.json')
+    assert r.returncode == 1
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('room-segmentation: error:')
+    assert 'Traceback' not in r.stderr
+    assert not (tmp_path / 'out.json').exists()
+
+
+def test_benchmark_bad_arguments(tmp_path):
+    r = _cli('benchmark', 'synthetic', '--maps', 'nothing_like_this', '--output', tmp_path)
+    assert r.returncode == 1 and 'no case matches' in r.stderr
+    r = _cli('benchmark', 'synthetic', '--param', 'voxel_size=-3', '--output', tmp_path)
+    assert r.returncode == 1 and 'voxel_size' in r.stderr
+    r = _cli('benchmark', 'galaxy')
+    assert r.returncode == 2
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.slow
+def test_benchmark_writes_tables_and_pictures(tmp_path):
+    r = _cli('benchmark', 'synthetic', '--maps', 'synthetic_04', '--points', '120000',
+             '--output', tmp_path / 'bench', '--pictures', tmp_path / 'img', '-q')
+    assert r.returncode == 0, r.stderr
+    text = (tmp_path / 'bench' / 'synthetic.md').read_text()
+    assert '| synthetic_04' in text or '[synthetic_04]' in text
+    assert 'room_error_rate_pooled' in text
+    data = json.loads((tmp_path / 'bench' / 'synthetic.json').read_text())
+    result = data['results'][0]
+    assert result['metrics']['n_gt_rooms'] == 4 and result['n_points'] > 100_000
+    assert result['seconds'] > 0 and result['peak_rss_bytes'] > 0
+    png = tmp_path / 'img' / 'synthetic' / 'synthetic_04.png'
+    with Image.open(png) as im:
+        assert im.size[0] >= 1000 and len(np.unique(np.asarray(im.convert('L')))) > 10

@@ -1,0 +1,118 @@
+"""Map extrusion: a 2D map with room ground truth becomes a 3D scan keeping rooms and areas."""
+
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+import pytest
+
+from room_segmentation.simulation.maps import (
+    RESOLUTION,
+    classify_occupied,
+    extrude_map,
+    read_ground_truth,
+    read_occupancy,
+    rectangles,
+)
+
+DATA = Path(__file__).resolve().parents[2] / 'shared' / 'data'
+
+
+def _two_room_images(tmp_path: Path) -> tuple[Path, Path, Path]:
+    """A 10 m x 5 m ipa-style plan: two rooms, a door, a table blob; plus its ground truth."""
+    grey = np.full((100, 200), 180, np.uint8)          # unknown outside (rows = y down)
+    grey[5:95, 5:195] = 0                               # outer walls 0.2 m thick
+    grey[9:91, 9:191] = 255
+    grey[9:91, 98:102] = 0                              # dividing wall at x = 5 m
+    grey[40:58, 98:102] = 255                           # a 0.9 m door
+    grey[20:26, 40:48] = 0                              # a 0.3 m x 0.4 m table
+    gt = grey.copy()
+    gt[gt == 180] = 0
+    gt[20:26, 40:48] = 255                              # furniture is room floor in the GT
+    gt[40:58, 98:102] = 0                               # the door closed by a black line
+    colour = np.zeros((100, 200, 3), np.uint8)
+    colour[9:91, 9:98] = (200, 30, 30)
+    colour[9:91, 102:191] = (30, 200, 30)
+    paths = tmp_path / 'map.png', tmp_path / 'map_gt.png', tmp_path / 'map_gt_rgb.png'
+    Image.fromarray(grey).save(paths[0])
+    Image.fromarray(gt).save(paths[1])
+    Image.fromarray(colour).save(paths[2])
+    return paths
+
+
+def test_extrusion_keeps_room_count_and_area(tmp_path):
+    map_png, gt_png, _ = _two_room_images(tmp_path)
+    scan = extrude_map(map_png, gt_png, 'ipa', seed=0)
+    assert scan.n_rooms == 2
+    ids, counts = np.unique(scan.gt_raster[scan.gt_raster >= 0], return_counts=True)
+    # 82 rows x 89 columns and 82 x 89 of free floor in the ground truth
+    assert counts.tolist() == [82 * 89, 82 * 89]
+    assert counts * RESOLUTION ** 2 == pytest.approx([18.245, 18.245])
+    # raster orientation: room 0 is the west room (x < 5 m), y is up
+    xs = np.nonzero(scan.gt_raster == 0)[0]
+    assert xs.max() * RESOLUTION < 5.0
+    # every room gets points, walls reach the ceiling, the table is low furniture
+    labels = scan.gt_labels
+    assert np.sum(labels == 0) > 10_000 and np.sum(labels == 1) > 10_000
+    p = scan.points
+    assert p[:, 2].max() == pytest.approx(2.6, abs=0.05)
+    table = (p[:, 0] > 2.0) & (p[:, 0] < 2.4) & (p[:, 1] > 3.7) & (p[:, 1] < 4.0)
+    assert table.any()
+    assert not np.any((p[table, 2] > 0.85) & (p[table, 2] < 2.5))  # 0.8 m top, then ceiling
+    # every labelled point lies over a cell of its own room (or within the snap distance)
+    ij = np.clip(np.floor(p[:, :2] / RESOLUTION).astype(int), 0, None)
+    ij[:, 0] = np.minimum(ij[:, 0], scan.gt_raster.shape[0] - 1)
+    ij[:, 1] = np.minimum(ij[:, 1], scan.gt_raster.shape[1] - 1)
+    cell_room = scan.gt_raster[ij[:, 0], ij[:, 1]]
+    lab = labels >= 0
+    agree = (cell_room[lab] == labels[lab]) | (cell_room[lab] < 0)
+    assert agree.mean() > 0.999
+
+
+def test_rose2_colour_ground_truth_and_one_pixel_shift(tmp_path):
+    map_png, _, gt_rgb = _two_room_images(tmp_path)
+    colour = np.asarray(Image.open(gt_rgb))[:, 1:]      # one column narrower
+    Image.fromarray(np.ascontiguousarray(colour)).save(gt_rgb)
+    free, _ = read_occupancy(map_png, 'ipa')
+    raster = read_ground_truth(gt_rgb, 'rose2', shape=free.shape, free=free)
+    assert raster.shape == free.shape
+    assert len(np.unique(raster[raster >= 0])) == 2
+    # shifted back onto the floor: only the 6 x 8 px table lies off the free cells
+    assert ((raster >= 0) & ~free).sum() == 48
+
+
+def test_furniture_blobs_and_rectangles():
+    occ = np.zeros((100, 100), bool)
+    occ[0:100, 0:4] = True                              # a wall, 5 m long
+    occ[50:54, 50:56] = True                            # a small blob
+    walls, furniture = classify_occupied(occ)
+    assert walls[:, :4].all() and not walls[50:54, 50:56].any()
+    assert furniture[50:54, 50:56].all()
+    rects = rectangles(occ)
+    cover = np.zeros_like(occ)
+    for i0, j0, i1, j1 in rects:
+        assert not cover[i0:i1, j0:j1].any()            # disjoint
+        cover[i0:i1, j0:j1] = True
+    assert np.array_equal(cover, occ) and len(rects) == 2
+
+
+def test_bad_inputs_are_clear_errors(tmp_path):
+    map_png, gt_png, _ = _two_room_images(tmp_path)
+    with pytest.raises(ValueError, match='map format'):
+        extrude_map(map_png, gt_png, 'ros')
+    with pytest.raises(ValueError, match='cannot read'):
+        extrude_map(tmp_path / 'missing.png', gt_png, 'ipa')
+    small = tmp_path / 'small.png'
+    Image.fromarray(np.zeros((10, 10), np.uint8)).save(small)
+    with pytest.raises(ValueError, match='differ'):
+        extrude_map(map_png, small, 'ipa')
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not (DATA / 'rose2_luperto').is_dir(), reason='shared data not present')
+def test_real_rose2_map_keeps_its_rooms():
+    folder = DATA / 'rose2_luperto' / 'full_maps' / 'freiburg_building101'
+    scan = extrude_map(folder / '0_Map.png', folder / 'gt_used.png', 'rose2', seed=0)
+    assert scan.n_rooms == 10
+    assert len(np.unique(scan.gt_labels[scan.gt_labels >= 0])) == 10
+    assert 1e5 < len(scan.points) < 2e6
