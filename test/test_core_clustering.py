@@ -1,0 +1,203 @@
+"""§3.3 clustering: histogram peaks, Eq. (2), HDBSCAN/persistence variants, merging."""
+
+import numpy as np
+import pytest
+from scipy import ndimage
+from scipy.stats import norm
+
+from room_segmentation.core import SegmentationParams
+from room_segmentation.core.cells import neighbour_pairs, symmetric_graph
+from room_segmentation.core.clustering import (
+    CellFeatures,
+    cluster_cells,
+    grow_clusters,
+    histogram_peaks,
+    merge_small_clusters,
+    pair_distance,
+    relabel,
+)
+
+S = 0.18
+
+
+def test_histogram_peaks_bimodal():
+    q = (np.arange(4000) + 0.5) / 4000                 # evenly spaced quantiles: no noise
+    values = np.concatenate([norm.ppf(q, 1.0, 0.1), norm.ppf(q[::2], 3.0, 0.15)])
+    bins = 64
+    width = (values.max() - values.min()) / bins
+    peaks = histogram_peaks(values, bins)
+    assert len(peaks) == 2
+    assert np.all(np.diff(peaks) > 0)
+    np.testing.assert_allclose(peaks, [1.0, 3.0], atol=width)
+
+
+def test_histogram_peaks_unimodal():
+    q = (np.arange(1000) + 0.5) / 1000
+    peaks = histogram_peaks(norm.ppf(q, 2.0, 0.3), 32)
+    assert len(peaks) == 1 and abs(peaks[0] - 2.0) < 0.1
+
+
+@pytest.mark.xfail(strict=True, reason='histogram_peaks reports the empty first bin of a '
+                   'constant sample (0 > -1 padding, 0 >= 0) as a density peak; reported')
+def test_histogram_peaks_constant_sample_has_one_peak():
+    peaks = histogram_peaks(np.full(10, 0.7), 16)
+    np.testing.assert_allclose(peaks, [0.7], atol=1.0 / 16)
+
+
+def two_room_features(n=20, door=5, visibility=False):
+    """Cells of two n x n rooms side by side, joined through the dividing wall by a door.
+
+    The PF map is the 2D distance [m] to the nearest non-interior cell (walls).
+
+    Returns
+    -------
+    feat : CellFeatures
+    room : (C,) int ndarray
+        0 left room, 1 right room, -1 the door cells.
+    """
+    free = np.zeros((2 * n + 3, n + 2), dtype=bool)
+    free[1:n + 1, 1:n + 1] = True
+    free[n + 2:2 * n + 2, 1:n + 1] = True
+    lo = (n + 2 - door) // 2
+    free[n + 1, lo:lo + door] = True
+    pf = ndimage.distance_transform_edt(free, sampling=S)
+    cells = np.argwhere(free)
+    room = np.where(cells[:, 0] <= n, 0, 1)
+    room[cells[:, 0] == n + 1] = -1
+    vis = None
+    superpixel = np.arange(len(cells))
+    if visibility:
+        # 2D line of sight from every cell centre to every 7th cell, sampled every half cell
+        p = cells + 0.5
+        d = p[None, ::7, :] - p[:, None, :]
+        t = np.linspace(0, 1, 2 * (2 * n + 3))[None, None, :, None]
+        samples = np.floor(p[:, None, None, :] + t * d[:, :, None, :]).astype(int)
+        vis = free[samples[..., 0], samples[..., 1]].all(axis=2)
+    return CellFeatures(cells=cells, xy=(cells + 0.5) * S, pf=pf[free],
+                        superpixel=superpixel, visibility=vis), room
+
+
+def assert_split_at_the_door(labels, room):
+    assert len(np.unique(labels)) == 2, np.unique(labels, return_counts=True)
+    a, b = labels[room == 0], labels[room == 1]
+    assert (a == a[0]).all() and (b == b[0]).all() and a[0] != b[0]
+
+
+@pytest.mark.parametrize('visibility', [False, True])
+def test_cluster_cells_persistence_two_rooms_split_at_the_door(visibility):
+    feat, room = two_room_features(visibility=visibility)
+    labels = cluster_cells(feat, SegmentationParams(clustering='persistence'))
+    assert_split_at_the_door(labels, room)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "'paper' clustering merges two rooms: on a voxel PF map the histogram is a comb, t_high is "
+    'the top peak (8 centre cells), HDBSCAN drops them (< min_cluster_size), the fallback '
+    'labels all core cells 0 although they are two components; reported to the lead'))
+@pytest.mark.parametrize('visibility', [False, True])
+def test_cluster_cells_paper_two_rooms_split_at_the_door(visibility):
+    feat, room = two_room_features(visibility=visibility)
+    labels = cluster_cells(feat, SegmentationParams(clustering='paper'))
+    assert_split_at_the_door(labels, room)
+
+
+@pytest.mark.parametrize('clustering', ['paper', 'persistence'])
+def test_cluster_cells_one_room_is_one_cluster(clustering):
+    free = np.zeros((22, 16), dtype=bool)
+    free[1:21, 1:15] = True
+    cells = np.argwhere(free)
+    pf = ndimage.distance_transform_edt(free, sampling=S)[free]
+    feat = CellFeatures(cells=cells, xy=(cells + 0.5) * S, pf=pf,
+                        superpixel=np.arange(len(cells)), visibility=None)
+    labels = cluster_cells(feat, SegmentationParams(clustering=clustering))
+    np.testing.assert_array_equal(labels, 0)
+
+
+PAPER_FALLBACK = pytest.mark.xfail(strict=True, reason=(
+    "cluster_paper: when HDBSCAN labels no core cell, 'labels[core] = 0' gives every core cell "
+    'one label even across disconnected islands; reported to the lead'))
+
+
+@pytest.mark.parametrize('clustering', [pytest.param('paper', marks=PAPER_FALLBACK),
+                                        'persistence'])
+def test_cluster_cells_separate_islands_are_separate_rooms(clustering):
+    free = np.zeros((30, 14), dtype=bool)
+    free[1:13, 1:13] = True
+    free[16:29, 1:13] = True
+    cells = np.argwhere(free)
+    pf = ndimage.distance_transform_edt(free, sampling=S)[free]
+    feat = CellFeatures(cells=cells, xy=(cells + 0.5) * S, pf=pf,
+                        superpixel=np.arange(len(cells)), visibility=None)
+    labels = cluster_cells(feat, SegmentationParams(clustering=clustering))
+    room = (cells[:, 0] > 14).astype(int)
+    assert_split_at_the_door(labels, room)
+
+
+def test_pair_distance_eq2_hand_example():
+    cells = np.array([[0, 0], [3, 4], [0, 1]])
+    vis = np.array([[1, 1, 0, 0], [1, 0, 1, 0]], dtype=bool)
+    feat = CellFeatures(cells=cells, xy=cells * 1.0, pf=np.array([0.5, 1.5, 0.25]),
+                        superpixel=np.array([0, 1, 0]), visibility=vis)
+    p = SegmentationParams()
+    d = pair_distance(feat, np.array([0, 0]), np.array([1, 2]), p)
+    # (0,1): 0.3 * D_vis(2 / 4) + 0.6 * 5 m + 0.1 * 1.0 m; (0,2): same superpixel, D_vis = 0
+    np.testing.assert_allclose(d, [0.3 * 0.5 + 0.6 * 5.0 + 0.1 * 1.0, 0.6 * 1.0 + 0.1 * 0.25])
+    no_vis = pair_distance(feat, np.array([0]), np.array([1]), p.replace(use_visibility=False,
+                                                                        w_vis=0.0))
+    np.testing.assert_allclose(no_vis, [0.6 * 5.0 + 0.1 * 1.0])
+
+
+def chain_graph(n):
+    cells = np.column_stack([np.arange(n), np.zeros(n, dtype=int)])
+    a, b = neighbour_pairs(cells, ((1, 0),))
+    return symmetric_graph(n, a, b, np.ones(len(a)))
+
+
+def test_grow_clusters_along_graph_paths():
+    graph = chain_graph(7)
+    seeds = np.array([0, -1, -1, -1, -1, 1, -1])
+    grown, dist = grow_clusters(graph, seeds)
+    np.testing.assert_array_equal(grown, [0, 0, 0, 1, 1, 1, 1])   # cell 3: tie -> either
+    np.testing.assert_allclose(dist, [0, 1, 2, 2, 1, 0, 1])
+
+
+def test_merge_small_clusters_dissolves_into_neighbours():
+    graph = chain_graph(22)
+    labels = np.array([4] * 10 + [9] * 2 + [7] * 10)
+    merged = merge_small_clusters(graph, labels, min_cells=3)
+    np.testing.assert_array_equal(merged, [0] * 11 + [1] * 11)
+
+
+def test_merge_small_clusters_chain_of_small_pieces():
+    graph = chain_graph(11)
+    labels = np.array([0] * 8 + [1, 1, 2])
+    # the smallest piece (2) goes first, into its only neighbour 1, which is then big enough
+    merged = merge_small_clusters(graph, labels, min_cells=3)
+    np.testing.assert_array_equal(merged, [0] * 8 + [1] * 3)
+
+
+def test_merge_small_clusters_keeps_unreachable_and_all_small():
+    cells = np.array([[0, 0], [1, 0], [2, 0], [9, 9]])
+    a, b = neighbour_pairs(cells)
+    graph = symmetric_graph(4, a, b, np.ones(len(a)))
+    np.testing.assert_array_equal(
+        merge_small_clusters(graph, np.array([5, 5, 5, -1]), min_cells=2), [0, 0, 0, -1])
+    # every cluster small: nothing to merge into, labels only renumbered
+    np.testing.assert_array_equal(
+        merge_small_clusters(graph, np.array([3, 8, 3, 1]), min_cells=5), [0, 1, 0, 2])
+
+
+def test_relabel():
+    np.testing.assert_array_equal(relabel(np.array([5, 5, -1, 2, 7, 2, -1])),
+                                  [0, 0, -1, 1, 2, 1, -1])
+    np.testing.assert_array_equal(relabel(np.array([-1, -1])), [-1, -1])
+    assert relabel(np.zeros(0, dtype=int)).shape == (0,)
+
+
+def test_neighbour_pairs_8_neighbourhood_once():
+    cells = np.array([[i, j] for i in range(3) for j in range(3)])
+    a, b = neighbour_pairs(cells)
+    pairs = {frozenset((int(x), int(y))) for x, y in zip(a, b)}
+    assert len(pairs) == len(a) == 20                  # 12 axis + 8 diagonal pairs in 3 x 3
+    for x, y in zip(a, b):
+        assert np.abs(cells[x] - cells[y]).max() == 1

@@ -1,0 +1,96 @@
+"""§3.4 back to 3D: stack labels, busy voxels by a 10-nearest-neighbour vote, points."""
+
+import numpy as np
+
+from room_segmentation.core.labeling import (
+    _majority,
+    label_busy_voxels,
+    label_points,
+    label_stacks,
+)
+
+
+def test_label_stacks_propagates_down_interior_voxels_only():
+    room_map = np.array([[0, -1], [2, 1]])
+    interior = np.zeros((2, 2, 3), dtype=bool)
+    interior[0, 0, 1:] = True
+    interior[1, 1, :] = True
+    interior[0, 1, 0] = True                      # interior but in no room
+    out = label_stacks(room_map, interior)
+    assert out.dtype == np.int32
+    want = np.full((2, 2, 3), -1)
+    want[0, 0, 1:] = 0
+    want[1, 1, :] = 1
+    np.testing.assert_array_equal(out, want)
+
+
+def test_busy_voxel_takes_the_majority_of_its_10_nearest_labelled_voxels():
+    # a wall voxel at (5, 5, 0); 6 voxels of room 1 at distance 1..sqrt(2), 4 of room 0 at
+    # distance 1..sqrt(2), and many room-0 voxels farther away that must not vote
+    labels = np.full((11, 11, 1), -1, dtype=np.int32)
+    near = [(4, 5), (6, 5), (5, 4), (5, 6), (4, 4), (6, 6), (4, 6), (6, 4)]
+    for n, (i, j) in enumerate(near):
+        labels[i, j, 0] = 1 if n in (0, 1, 2, 4, 5, 6) else 0
+    labels[5, 3, 0] = labels[7, 5, 0] = 0         # distance 2: the 9th and 10th neighbours
+    labels[0:2, :, 0] = 0                          # far away: 14+ voxels of room 0
+    busy = np.zeros_like(labels, dtype=bool)
+    busy[5, 5, 0] = True
+    out = label_busy_voxels(labels, busy, 0.18, k=10, max_distance=3.0)
+    # votes among the 10 nearest: room 1 x 6, room 0 x 4
+    assert out[5, 5, 0] == 1
+    np.testing.assert_array_equal(out[~busy], labels[~busy])
+    # with k = 20 the far room-0 voxels join the vote and win
+    assert label_busy_voxels(labels, busy, 0.18, k=20, max_distance=3.0)[5, 5, 0] == 0
+
+
+def test_busy_voxel_vote_brute_force_random():
+    rng = np.random.default_rng(6)
+    shape = (8, 7, 5)
+    labels = np.where(rng.random(shape) < 0.3, rng.integers(0, 3, shape), -1).astype(np.int32)
+    busy = (labels < 0) & (rng.random(shape) < 0.3)
+    s, k, max_d = 0.25, 5, 0.6                    # 2.4 voxels: no voxel distance equals it
+    out = label_busy_voxels(labels, busy, s, k, max_d)
+    lab_idx = np.argwhere(labels >= 0)
+    checked = 0
+    for v in np.argwhere(busy):
+        d = np.linalg.norm(lab_idx - v, axis=1) * s
+        order = np.argsort(d, kind='stable')
+        order = order[d[order] <= max_d]
+        if len(order) == 0:
+            assert out[tuple(v)] == -1
+            continue
+        if len(order) > k and np.isclose(d[order[k - 1]], d[order[k]]):
+            continue                               # the k nearest are ambiguous
+        votes = np.bincount(labels[tuple(lab_idx[order[:k]].T)], minlength=3)
+        assert out[tuple(v)] == np.argmax(votes), tuple(v)   # ties: smallest id
+        checked += 1
+    assert checked > 20
+
+
+def test_far_busy_voxels_stay_unlabelled():
+    labels = np.full((20, 1, 1), -1, dtype=np.int32)
+    labels[:3] = 4
+    busy = np.zeros((20, 1, 1), dtype=bool)
+    busy[5] = busy[6] = busy[19] = True           # 3, 4 and 17 voxels from the last labelled
+    out = label_busy_voxels(labels, busy, 0.2, k=10, max_distance=0.6)
+    assert out[5, 0, 0] == 4                       # 0.6 m: within max_distance
+    assert out[6, 0, 0] == -1 and out[19, 0, 0] == -1
+
+
+def test_no_labelled_voxels_leaves_everything_unlabelled():
+    labels = np.full((3, 3, 3), -1, dtype=np.int32)
+    busy = np.ones((3, 3, 3), dtype=bool)
+    np.testing.assert_array_equal(label_busy_voxels(labels, busy, 0.18, 10, 0.6), -1)
+
+
+def test_majority_ties_go_to_the_smallest_id():
+    rows = np.array([[3, 1, 3, 1, -1], [2, 2, 0, -1, -1], [-1, -1, -1, -1, -1], [7, 7, 7, 5, 5]])
+    np.testing.assert_array_equal(_majority(rows), [1, 2, -1, 7])
+
+
+def test_labels_return_to_points_in_input_order():
+    voxel_labels = np.arange(24, dtype=np.int32).reshape(2, 3, 4) - 1   # -1, 0, 1, ...
+    point_voxel = np.array([23, 0, 5, 5, 17, 1])
+    out = label_points(voxel_labels, point_voxel)
+    assert out.dtype == np.int32
+    np.testing.assert_array_equal(out, [22, -1, 4, 4, 16, 0])
