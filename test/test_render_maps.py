@@ -140,3 +140,15 @@ def test_render_errors_leave_no_file(tmp_path):
     with pytest.raises(FileNotFoundError):
         render_pf_map(_pf_map(), tmp_path / 'missing' / 'pf.png', voxel_size=VOXEL)
     assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize('shape,expected', [((500, 50), (1000, 400)), ((50, 500), (1000, 1400)),
+                                            ((100, 80), (1000, 730))])
+def test_default_size_follows_the_map_aspect(tmp_path, shape, expected):
+    pf = np.ones(shape, dtype=np.float32)
+    pf[0, 0] = 0.0
+    picture = render_pf_map(pf, tmp_path / 'pf.png', voxel_size=0.1)
+    assert picture.size_px == expected
+    assert _rgb(tmp_path / 'pf.png').shape == (expected[1], expected[0], 3)
+    picture = render_room_map(np.zeros(shape, np.int32), tmp_path / 'r.png', voxel_size=0.1)
+    assert picture.size_px == expected

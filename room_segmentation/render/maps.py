@@ -17,8 +17,8 @@ import numpy as np
 from ..io.atomic import atomic_path
 from .palette import room_colours
 
-DEFAULT_SIZE_PX = (1000, 800)
-"""Width and height [px] of the pictures unless ``size_px`` is given."""
+DEFAULT_WIDTH_PX = 1000
+"""Width [px] of the pictures unless ``size_px`` is given; the height follows the map."""
 
 _OUTSIDE = np.array([1.0, 1.0, 1.0])
 _INTERIOR_UNLABELLED = np.array([0.82, 0.82, 0.82])
@@ -94,6 +94,18 @@ def _extent(view: tuple[slice, slice], origin: np.ndarray, s: float) -> tuple[fl
             float(origin[1] + view[1].start * s), float(origin[1] + view[1].stop * s))
 
 
+def auto_size_px(extent: tuple[float, ...], width: int = DEFAULT_WIDTH_PX
+                 ) -> tuple[int, int]:
+    """Picture size [px] for a map spanning ``extent`` [m]: fixed width, height to fit.
+
+    About 70 % of the width goes to the map; the height adds 170 px for title and axes and
+    is clipped to [400, 1400] px, so long buildings give wide, low pictures.
+    """
+    x0, x1, y0, y1 = extent
+    map_height = 0.70 * width * (y1 - y0) / max(x1 - x0, 1e-9)
+    return int(width), int(np.clip(round(map_height + 170), 400, 1400))
+
+
 def _figure(size_px: tuple[int, int], dpi: int):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -126,7 +138,7 @@ def _map_axes(fig, title: str):
 
 def render_pf_map(source: Any, path: str | Path, *, origin: Any = None,
                   voxel_size: float | None = None, title: str | None = None,
-                  size_px: tuple[int, int] = DEFAULT_SIZE_PX, dpi: int = 100) -> MapPicture:
+                  size_px: tuple[int, int] | None = None, dpi: int = 100) -> MapPicture:
     """Draw the 2D potential-field map like Fig. 1 (bottom) of Bobkov et al. (§3.2).
 
     Each cell shows the maximum anisotropic PF value of its vertical stack with the jet
@@ -145,8 +157,8 @@ def render_pf_map(source: Any, path: str | Path, *, origin: Any = None,
     voxel_size : float [m], optional
         Cell size for a bare array (required then).
     title : str, optional
-    size_px : (int, int)
-        Image width and height [px].
+    size_px : (int, int), optional
+        Image width and height [px]; default :func:`auto_size_px` of the shown extent.
     dpi : int
 
     Returns
@@ -162,6 +174,7 @@ def render_pf_map(source: Any, path: str | Path, *, origin: Any = None,
     vmax = float(pf_map[finite].max()) if finite.any() else 1.0
     view = _view(finite)
     extent = _extent(view, xy, s)
+    size_px = tuple(size_px) if size_px is not None else auto_size_px(extent)
     fig = _figure(size_px, dpi)
     ax = _map_axes(fig, title or 'PF map: maximum anisotropic PF per vertical stack')
     cmap = _jet()
@@ -248,7 +261,7 @@ def room_map_rgb(room_map: np.ndarray, interior: np.ndarray | None = None) -> np
 
 def render_room_map(source: Any, path: str | Path, *, origin: Any = None,
                     voxel_size: float | None = None, title: str | None = None,
-                    size_px: tuple[int, int] = DEFAULT_SIZE_PX, dpi: int = 100) -> MapPicture:
+                    size_px: tuple[int, int] | None = None, dpi: int = 100) -> MapPicture:
     """Draw the 2D room map: each room in its palette colour with its id at its centre (§3.3).
 
     The id is written at the room's cell farthest from its boundary
@@ -266,8 +279,8 @@ def render_room_map(source: Any, path: str | Path, *, origin: Any = None,
     voxel_size : float [m], optional
         Cell size for a bare array (required then).
     title : str, optional
-    size_px : (int, int)
-        Image width and height [px].
+    size_px : (int, int), optional
+        Image width and height [px]; default :func:`auto_size_px` of the shown extent.
     dpi : int
 
     Returns
@@ -284,6 +297,7 @@ def render_room_map(source: Any, path: str | Path, *, origin: Any = None,
     cells = room_label_cells(room_map)
     view = _view((room_map >= 0) | (False if interior is None else interior))
     extent = _extent(view, xy, s)
+    size_px = tuple(size_px) if size_px is not None else auto_size_px(extent)
     fig = _figure(size_px, dpi)
     ax = _map_axes(fig, title or f'rooms: {len(cells)}')
     ax.imshow(room_map_rgb(room_map, interior)[view].transpose(1, 0, 2), origin='lower',
