@@ -8,6 +8,7 @@ runs do not cross-talk.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 import signal
 import subprocess
 import sys
@@ -276,12 +277,11 @@ def test_parameter_changes(session):
     before = probe.counts()['cloud']
     accepted = probe.set_parameter('voxel_size', 0.25)
     assert accepted.successful, accepted.reason
-    assert probe.spin_until(lambda: probe.counts()['cloud'] > before), \
-        'no new result after a valid parameter change'
+    assert probe.spin_until(lambda: min(probe.counts().values()) > before), \
+        f'no new result after a valid parameter change: {probe.counts()}'
     assert probe.received['pf_map'][-1].info.resolution == pytest.approx(0.25)
     assert probe.set_parameter('voxel_size', SegmentationParams().voxel_size).successful
-    assert probe.spin_until(lambda: probe.counts()['cloud'] > before + 1)
-    assert probe.spin_until(lambda: len(set(probe.counts().values())) == 1)  # all outputs in
+    assert probe.spin_until(lambda: min(probe.counts().values()) > before + 1)
     assert probe.received['pf_map'][-1].info.resolution == pytest.approx(
         SegmentationParams().voxel_size)
 
@@ -323,3 +323,57 @@ def test_malformed_clouds_are_rejected_and_the_node_survives(session, building):
     assert session['proc'].poll() is None, 'the node died'
     log = session['log'].read_text()
     assert 'no z field' in log and 'Traceback' not in log
+
+
+def test_node_loads_the_shipped_config(ros_env):
+    """config/room_segmentation.yaml sets every parameter; the node starts with it."""
+    from rcl_interfaces.srv import GetParameters
+    import yaml
+
+    config = Path(__file__).resolve().parents[1] / 'config' / 'room_segmentation.yaml'
+    values = yaml.safe_load(config.read_text())['room_segmentation_node']['ros__parameters']
+    domain = (int(ros_env['ROS_DOMAIN_ID']) + 50) % 101  # away from the session's node
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'room_segmentation.node', '--ros-args',
+         '--params-file', str(config)],
+        env=dict(ros_env, ROS_DOMAIN_ID=str(domain)), stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT, text=True)
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    try:
+        node = rclpy.create_node('config_probe', context=context)
+        client = node.create_client(GetParameters, '/room_segmentation_node/get_parameters')
+        assert client.wait_for_service(timeout_sec=TIMEOUT)
+        names = sorted(values)
+        future = client.call_async(GetParameters.Request(names=names))
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        executor.spin_until_future_complete(future, timeout_sec=10.0)
+        for name, value in zip(names, future.result().values):
+            assert rclpy.parameter.parameter_value_to_python(value) == values[name], name
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=10)
+    assert proc.returncode == 0, out
+    assert 'Traceback' not in out
+
+
+@pytest.mark.parametrize('text, message', [
+    ('voxel_size: -1.0', 'voxel_size out of range'),
+    ('voxel_size: 5.0\n    superpixel_size: 0.0', 'superpixel_size'),
+    ("up_axis: 'x'", "up_axis must be one of 'z', 'y', got 'x'"),
+    ("clustering: 'kmeans'", "clustering must be one of 'paper', 'persistence'"),
+])
+def test_bad_params_file_exits_with_one_line(ros_env, tmp_path, text, message):
+    params_file = tmp_path / 'bad.yaml'
+    params_file.write_text(f'room_segmentation_node:\n  ros__parameters:\n    {text}\n')
+    proc = subprocess.run(
+        [sys.executable, '-m', 'room_segmentation.node', '--ros-args',
+         '--params-file', str(params_file)],
+        env=dict(ros_env, ROS_DOMAIN_ID=str((int(ros_env['ROS_DOMAIN_ID']) + 50) % 101)),
+        capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 1
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], proc.stderr
