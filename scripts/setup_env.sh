@@ -7,7 +7,8 @@ VENV=${1:-.venv}
 PY=${PYTHON:-python3}
 
 # open3d needs the system library libusb-1.0.
-if ! ldconfig -p 2>/dev/null | grep -q 'libusb-1.0.so.0'; then
+libs=$(ldconfig -p 2>/dev/null || /sbin/ldconfig -p 2>/dev/null || true)
+if ! grep -q 'libusb-1.0.so.0' <<<"$libs"; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
     echo '[setup] installing libusb-1.0-0 (needed by open3d)' >&2
     apt-get update -qq >/dev/null && apt-get install -y -qq libusb-1.0-0 >/dev/null
@@ -32,7 +33,10 @@ if [ ! -x "$VENV/bin/python" ]; then
 fi
 echo '[setup] installing Python packages (numpy, scipy, PyMaxflow, hdbscan, open3d, ROS 2 Jazzy wheels)' >&2
 "$VENV/bin/python" -m pip install -q --upgrade pip
-"$VENV/bin/python" -m pip install -q -r requirements.txt -r requirements-ros.txt
+"$VENV/bin/python" -m pip install -q -r requirements.txt -r requirements-ros.txt 2>&1 \
+  | grep -v "^WARNING: Location .* is ignored" >&2 || true
+"$VENV/bin/python" -c "import numpy, scipy, maxflow, hdbscan, open3d, rclpy" \
+  || { echo "[setup] error: the Python packages did not install (see above)" >&2; exit 1; }
 if [ -x scripts/build_interfaces.sh ]; then
   echo '[setup] building room_segmentation_interfaces into the virtual environment' >&2
   scripts/build_interfaces.sh "$VENV"

@@ -127,7 +127,9 @@ def hdbscan_clusters(feat: CellFeatures, members: np.ndarray, params) -> np.ndar
 
     Only pairs closer than ``neighbourhood_radius`` carry a distance; HDBSCAN runs on each
     connected component of that graph (components share no distance, so they cannot be one
-    cluster), with ``allow_single_cluster`` so a lone room stays one cluster.
+    cluster), with ``allow_single_cluster`` so a lone room stays one cluster. A component too
+    small to hold two clusters of ``hdbscan_min_cluster_area`` is one cluster: it is a local
+    maximum region of its own.
 
     Parameters
     ----------
@@ -155,13 +157,12 @@ def hdbscan_clusters(feat: CellFeatures, members: np.ndarray, params) -> np.ndar
     next_id = 0
     for c in range(n_comp):
         idx = np.nonzero(comp == c)[0]
-        if len(idx) < min_size:
-            continue
         min_samples = min(params.hdbscan_min_samples, len(idx) - 1)
         sub = graph[idx][:, idx]
         degree = np.diff(sub.indptr)
-        if len(idx) <= min_samples + 1 or degree.min() < min_samples:
-            # too small or too sparse for mutual reachability: one cluster
+        if len(idx) < 2 * min_size or degree.min() < min_samples:
+            # a separate local-maximum region too small to hold two clusters (or too sparse
+            # for mutual reachability): one cluster
             out[idx] = next_id
             next_id += 1
             continue

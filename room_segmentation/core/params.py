@@ -175,7 +175,7 @@ class SegmentationParams:
     """w5 of Eq. (1): busy voxels both ways along dom2."""
     mrf_smoothness: float = 0.6
     """Potts smoothness term E(l) of the MRF over the 6-neighbourhood (§3.1)."""
-    hole_closing_radius: float = 0.54
+    hole_closing_radius: float = 0.18
     """Holes in floor/ceiling narrower than ~2x this are closed before Eq. (1) [m]; 0 = paper."""
 
     # --- §3.2 anisotropic potential field and visibility ------------------------------------
@@ -197,7 +197,7 @@ class SegmentationParams:
     """w_eucl of Eq. (2)."""
     w_pf: float = 0.1
     """w_PF of Eq. (2)."""
-    clustering: str = 'paper'
+    clustering: str = 'persistence'
     """'paper': §3.3 as written; 'persistence': PF merge tree (our extension, see docs)."""
     histogram_bins: int = 64
     """Bins of the PF-value histogram whose density peaks give the thresholds (§3.3)."""
