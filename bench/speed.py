@@ -1,0 +1,55 @@
+"""Speed and memory of segment_rooms on simulated buildings of growing size.
+
+Usage: python bench/speed.py [--repeats 3] [--sizes 4,12,24] [--points-per-room 60000]
+
+Each size is an office building with that many rooms along a corridor (half north, half south),
+ray-cast with the project's simulator. Prints a Markdown table: floor area, points, voxels,
+median wall time per stage over the repeats, and the peak resident memory.
+"""
+
+import argparse
+import statistics
+import time
+
+from room_segmentation.core import segment_rooms
+from room_segmentation.simulation import office_building, simulate
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--repeats', type=int, default=3)
+    ap.add_argument('--sizes', default='4,12,24', help='rooms per building, comma separated')
+    ap.add_argument('--points-per-room', type=int, default=60_000)
+    args = ap.parse_args()
+    rows = []
+    stage_names = None
+    for n_rooms in (int(v) for v in args.sizes.split(',')):
+        layout = office_building(seed=n_rooms, n_north=(n_rooms + 1) // 2, n_south=n_rooms // 2)
+        scan = simulate(layout, seed=n_rooms, n_points=args.points_per_room * n_rooms)
+        runs = []
+        for _ in range(args.repeats):
+            t0 = time.perf_counter()
+            seg = segment_rooms(scan.points)
+            runs.append((time.perf_counter() - t0, seg))
+        stage_names = [s.name for s in runs[0][1].stages]
+        med = {name: statistics.median(next(s.seconds for s in seg.stages if s.name == name)
+                                       for _, seg in runs) for name in stage_names}
+        total = statistics.median(t for t, _ in runs)
+        peak = max(s.peak_rss_bytes for _, seg in runs for s in seg.stages)
+        seg = runs[0][1]
+        area = sum(r.area_m2 for r in seg.rooms)
+        voxels = seg.grid.shape[0] * seg.grid.shape[1] * seg.grid.shape[2]
+        rows.append((n_rooms, area, len(scan.points), voxels, med, total, peak, seg.n_rooms))
+    head = ['side rooms + corridor / found', 'floor m2', 'points', 'voxels'] + stage_names + \
+        ['total s', 'peak MiB']
+    print('| ' + ' | '.join(head) + ' |')
+    print('|' + '---|' * len(head))
+    for n, area, npts, vox, med, total, peak, found in rows:
+        cells = [f'{n}+1 / {found}', f'{area:.0f}', f'{npts:,}', f'{vox:,}']
+        cells += [f'{med[name]:.2f}' for name in stage_names]
+        cells += [f'{total:.2f}', f'{peak / 2**20:.0f}']
+        print('| ' + ' | '.join(cells) + ' |')
+
+
+if __name__ == '__main__':
+    main()
