@@ -155,7 +155,7 @@ def test_bag_errors_are_one_line_and_write_nothing(tmp_path, clouds, capsys, arg
 def test_bag_single_cloud_failure_and_missing_bag(tmp_path, clouds, capsys):
     in_bag = write_bag(tmp_path / 'in', clouds[:1], 'mcap')  # only the 200-point cloud
     assert bag_tools.run_bag(bag_args(str(in_bag), '--topic', TOPIC)) == 1
-    assert capsys.readouterr().err.startswith('room-segmentation bag: error:')
+    assert capsys.readouterr().err.startswith('room-segmentation: error:')
     assert sorted(p.name for p in tmp_path.iterdir()) == ['in']
     assert bag_tools.run_bag(bag_args(str(tmp_path / 'missing'), '--topic', TOPIC)) == 1
     assert 'no such file or folder' in capsys.readouterr().err

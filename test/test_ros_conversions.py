@@ -13,6 +13,7 @@ import pytest
 from rosbags.typesys import Stores, get_typestore
 
 from room_segmentation.core import Room, Segmentation, SegmentationParams, VoxelGrid
+from room_segmentation.io.axes import from_z_up, to_z_up
 from room_segmentation.ros import conversions
 from room_segmentation.ros.msg_types import rosbags_types
 from room_segmentation.ros.pointcloud2 import (
@@ -227,17 +228,17 @@ def _rotate(q, v):
 def test_up_axis_rotation_and_map_orientation(up_axis):
     rng = np.random.default_rng(2)
     points = rng.normal(size=(20, 3))
-    z_up = conversions.to_z_up(points, up_axis)
-    np.testing.assert_allclose(conversions.from_z_up(z_up, up_axis), points)
+    z_up = to_z_up(points, up_axis)
+    np.testing.assert_allclose(from_z_up(z_up, up_axis), points)
     if up_axis == 'y':
         np.testing.assert_allclose(z_up[:, 2], points[:, 1])  # input y becomes height
     q = conversions.map_orientation(up_axis)
     assert np.isclose(np.linalg.norm(q), 1.0)
     for p in z_up:  # the maps' orientation maps grid coordinates back to the input frame
-        np.testing.assert_allclose(_rotate(q, p), conversions.from_z_up(p[None], up_axis)[0],
+        np.testing.assert_allclose(_rotate(q, p), from_z_up(p[None], up_axis)[0],
                                    atol=1e-12)
-    with pytest.raises(ValueError, match="up_axis must be one of z, y, got 'x'"):
-        conversions.to_z_up(points, 'x')
+    with pytest.raises(ValueError, match="up axis must be one of z, y, got 'x'"):
+        to_z_up(points, 'x')
 
 
 @pytest.mark.ros

@@ -25,6 +25,7 @@ from typing import Any, Iterator
 import numpy as np
 
 from room_segmentation.core import SegmentationParams, segment_rooms
+from room_segmentation.io.axes import UP_AXES, to_z_up
 from room_segmentation.ros import conversions
 from room_segmentation.ros.msg_types import MsgTypes, rosbags_types
 from room_segmentation.ros.pointcloud2 import CloudFormatError, cloud_to_xyz, labelled_cloud
@@ -56,9 +57,9 @@ def configure_bag_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentPa
                         help='segment clouds 0, N, 2N, ... instead of only the last')
     parser.add_argument('--storage', choices=STORAGES,
                         help='output storage (default: that of a rosbag2 input, else sqlite3)')
-    parser.add_argument('--params', metavar='YAML',
+    parser.add_argument('--config', metavar='PARAMS.yaml',
                         help='parameter file (flat or ROS params-file layout)')
-    parser.add_argument('--up-axis', choices=conversions.UP_AXES, default='z',
+    parser.add_argument('--up', choices=UP_AXES, default='z',
                         help='axis of the cloud frame that points up (default z)')
     return parser
 
@@ -164,7 +165,7 @@ def segmentation_messages(types: MsgTypes, msg: Any, params: SegmentationParams,
     points = cloud_to_xyz(msg)
     if len(points) == 0:
         raise CloudFormatError('cloud has no finite point')
-    seg = segment_rooms(conversions.to_z_up(points, up_axis), params)
+    seg = segment_rooms(to_z_up(points, up_axis), params)
     header = _header(types, msg.header)
     rgb = conversions.point_colours(seg.labels)
     return {
@@ -197,7 +198,7 @@ def run_bag(args: argparse.Namespace) -> int:
     try:
         written = _run_bag(args)
     except (BagError, ValueError, OSError) as exc:
-        print(f'room-segmentation bag: error: {exc}', file=sys.stderr)
+        print(f'room-segmentation: error: {exc}', file=sys.stderr)
         return 1
     print(f'wrote {written}', file=sys.stderr)
     return 0
@@ -212,7 +213,7 @@ def _run_bag(args: argparse.Namespace) -> Path:
         raise BagError(f'{out} exists already; remove it or pass another --output')
     if not out.parent.is_dir():
         raise BagError(f'folder {out.parent} does not exist')
-    params = _load_params(args.params)
+    params = _load_params(args.config)
     storage = args.storage or _input_storage(in_bag)
     reader = _open_reader(in_bag)
     try:
@@ -220,7 +221,7 @@ def _run_bag(args: argparse.Namespace) -> Path:
         indices = selected_indices(count, args.every)
         if not indices:
             raise BagError(f'topic {args.topic} has no messages')
-        results = list(_segment_clouds(reader, args.topic, indices, params, args.up_axis))
+        results = list(_segment_clouds(reader, args.topic, indices, params, args.up))
     finally:
         reader.close()
     if not results:
@@ -270,13 +271,13 @@ def _write_bag_atomically(out: Path, storage: str, results: list) -> None:
 def run_replay(args: argparse.Namespace) -> int:
     """``room-segmentation replay``: 0 on success, 1 with one error line on stderr."""
     if args.rate < 0:
-        print(f'room-segmentation replay: error: --rate must be >= 0, got {args.rate}',
+        print(f'room-segmentation: error: --rate must be >= 0, got {args.rate}',
               file=sys.stderr)
         return 1
     try:
         count = _replay(args)
     except (BagError, ValueError) as exc:
-        print(f'room-segmentation replay: error: {exc}', file=sys.stderr)
+        print(f'room-segmentation: error: {exc}', file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         return 130

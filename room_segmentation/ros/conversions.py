@@ -19,8 +19,9 @@ Encodings
 Up axis
 -------
 The core works with z up. For clouds recorded with y up (``up_axis: y``) points are rotated by
-:func:`to_z_up` before segmentation, results are rotated back by :func:`from_z_up`, and the
-maps' ``info.origin.orientation`` carries the rotation, so every output is in the input frame.
+``to_z_up`` before segmentation, results are rotated back by ``from_z_up``, and the
+maps' ``info.origin.orientation`` carries the rotation, so every output is in the input frame
+(the rotation of :mod:`room_segmentation.io.axes`, shared with the CLI).
 """
 
 from __future__ import annotations
@@ -31,33 +32,10 @@ from typing import Any
 import numpy as np
 
 from room_segmentation.core import Segmentation
+from room_segmentation.io.axes import from_z_up
 
 ROOM_ID_OVERFLOW = 127
 """room_map cell value for room ids that do not fit into an int8 cell (> 126)."""
-UP_AXES = ('z', 'y')
-
-
-def to_z_up(points: np.ndarray, up_axis: str) -> np.ndarray:
-    """Rotate ``points`` : (N, 3) [m] of a cloud whose up axis is ``up_axis`` to z up.
-
-    For ``'y'`` this is a rotation by +90 deg about x: (x, y, z) -> (x, -z, y).
-    """
-    points = np.asarray(points, dtype=np.float64)
-    if up_axis == 'z':
-        return points
-    if up_axis == 'y':
-        return np.stack([points[:, 0], -points[:, 2], points[:, 1]], axis=1)
-    raise ValueError(f"up_axis must be one of {', '.join(UP_AXES)}, got {up_axis!r}")
-
-
-def from_z_up(points: np.ndarray, up_axis: str) -> np.ndarray:
-    """Inverse of :func:`to_z_up`: (N, 3) [m] in the z-up frame -> the input frame."""
-    points = np.asarray(points, dtype=np.float64)
-    if up_axis == 'z':
-        return points
-    if up_axis == 'y':
-        return np.stack([points[:, 0], points[:, 2], -points[:, 1]], axis=1)
-    raise ValueError(f"up_axis must be one of {', '.join(UP_AXES)}, got {up_axis!r}")
 
 
 def map_orientation(up_axis: str) -> tuple[float, float, float, float]:

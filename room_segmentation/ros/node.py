@@ -21,6 +21,7 @@ import numpy as np
 from rclpy.node import Node
 
 from room_segmentation.core import Segmentation, SegmentationParams, segment_rooms
+from room_segmentation.io.axes import to_z_up
 from room_segmentation.ros import conversions
 from room_segmentation.ros.msg_types import rclpy_types
 from room_segmentation.ros.parameters import NODE_PARAMETERS, check, declarations
@@ -199,7 +200,7 @@ class RoomSegmentationNode(Node):
             if len(points) == 0:
                 raise CloudFormatError('cloud has no finite point')
             self._last_cloud = msg  # re-segmented when an algorithm parameter changes
-            seg = segment_rooms(conversions.to_z_up(points, up_axis), params)
+            seg = segment_rooms(to_z_up(points, up_axis), params)
         except ValueError as exc:  # CloudFormatError, SegmentationError, bad parameters
             self.get_logger().error(
                 f'cloud rejected ({msg.width} x {msg.height} points, frame'
@@ -247,7 +248,7 @@ class RoomSegmentationNode(Node):
                                 ' lookup)')
             return response
         p = request.point.point
-        xyz = conversions.to_z_up(np.array([[p.x, p.y, p.z]]), result.up_axis)
+        xyz = to_z_up(np.array([[p.x, p.y, p.z]]), result.up_axis)
         seg = result.segmentation
         ij = seg.grid.cell_of_xy(xyz[:, :2])[0]
         nx, ny = seg.room_map.shape
