@@ -90,10 +90,6 @@ def test_cluster_cells_persistence_two_rooms_split_at_the_door(visibility):
     assert_split_at_the_door(labels, room)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "'paper' clustering merges two rooms: on a voxel PF map the histogram is a comb, t_high is "
-    'the top peak (8 centre cells), HDBSCAN drops them (< min_cluster_size), the fallback '
-    'labels all core cells 0 although they are two components; reported to the lead'))
 @pytest.mark.parametrize('visibility', [False, True])
 def test_cluster_cells_paper_two_rooms_split_at_the_door(visibility):
     feat, room = two_room_features(visibility=visibility)
@@ -113,13 +109,7 @@ def test_cluster_cells_one_room_is_one_cluster(clustering):
     np.testing.assert_array_equal(labels, 0)
 
 
-PAPER_FALLBACK = pytest.mark.xfail(strict=True, reason=(
-    "cluster_paper: when HDBSCAN labels no core cell, 'labels[core] = 0' gives every core cell "
-    'one label even across disconnected islands; reported to the lead'))
-
-
-@pytest.mark.parametrize('clustering', [pytest.param('paper', marks=PAPER_FALLBACK),
-                                        'persistence'])
+@pytest.mark.parametrize('clustering', ['paper', 'persistence'])
 def test_cluster_cells_separate_islands_are_separate_rooms(clustering):
     free = np.zeros((30, 14), dtype=bool)
     free[1:13, 1:13] = True

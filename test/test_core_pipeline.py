@@ -1,0 +1,168 @@
+"""segment_rooms end to end on a hand-built two-room cloud, and its input errors."""
+
+from core_fixtures import two_room_cloud
+import numpy as np
+import pytest
+
+from room_segmentation.core import SegmentationError, SegmentationParams, segment_rooms
+
+PERSISTENCE = SegmentationParams(clustering='persistence')
+
+
+@pytest.fixture(scope='module')
+def two_rooms():
+    points, room = two_room_cloud(seed=0)
+    return points, room, segment_rooms(points, PERSISTENCE)
+
+
+def one_line_error(points, params=None, match=None):
+    with pytest.raises(SegmentationError, match=match) as info:
+        segment_rooms(points, params)
+    message = str(info.value)
+    assert message and '\n' not in message
+    return message
+
+
+def test_empty_cloud():
+    assert 'empty' in one_line_error(np.zeros((0, 3)))
+
+
+def test_all_nan_cloud():
+    assert 'no finite points' in one_line_error(np.full((500, 3), np.nan))
+
+
+def test_too_few_points():
+    rng = np.random.default_rng(0)
+    message = one_line_error(rng.uniform(0, 5, (99, 3)))
+    assert '99 finite points' in message and 'min_points=100' in message
+
+
+def test_too_few_finite_points_among_nan():
+    pts = np.random.default_rng(1).uniform(0, 5, (300, 3))
+    pts[50:] = np.nan
+    assert '50 finite points' in one_line_error(pts)
+
+
+def test_flat_cloud():
+    rng = np.random.default_rng(0)
+    pts = np.column_stack([rng.uniform(0, 10, 5000), rng.uniform(0, 10, 5000),
+                           np.zeros(5000)])
+    assert 'flat' in one_line_error(pts)
+
+
+@pytest.mark.parametrize('bad', [np.zeros((200, 2)), np.zeros(300),
+                                 np.array([['1', '2', '3']] * 200)])
+def test_wrong_shape_or_dtype(bad):
+    assert 'points must be' in one_line_error(bad)
+
+
+def test_far_outlier():
+    points, _ = two_room_cloud(seed=0, step=0.2)
+    points = np.vstack([points, [[3000.0, 3000.0, 3000.0]]])
+    assert 'max_voxels' in one_line_error(points)
+
+
+def test_no_enclosed_volume():
+    # a single vertical facade: nothing is enclosed
+    rng = np.random.default_rng(0)
+    pts = np.column_stack([rng.uniform(0, 6, 20000), np.zeros(20000) + rng.normal(0, .01, 20000),
+                           rng.uniform(0, 3, 20000)])
+    pts = np.vstack([pts, [[0, 2.0, 0], [6, 2.0, 3]]])   # span 3 voxels along y
+    assert 'no interior' in one_line_error(pts)
+
+
+def test_bad_params_are_a_value_error_before_any_work():
+    with pytest.raises(ValueError, match='voxel_size'):
+        segment_rooms(np.zeros((0, 3)), SegmentationParams(voxel_size=-1.0))
+
+
+def test_result_contract(two_rooms):
+    points, _, seg = two_rooms
+    nx, ny, nz = seg.grid.shape
+    assert seg.labels.shape == (len(points),) and seg.labels.dtype == np.int32
+    assert seg.pf_map.shape == (nx, ny) and seg.pf_map.dtype == np.float32
+    assert seg.room_map.shape == (nx, ny) and seg.room_map.dtype == np.int32
+    assert seg.interior_mask.shape == seg.busy.shape == seg.potential_field.shape == (nx, ny, nz)
+    np.testing.assert_array_equal(np.isnan(seg.pf_map), ~seg.interior_mask.any(axis=2))
+    np.testing.assert_array_equal(seg.room_map >= 0, seg.interior_mask.any(axis=2))
+    assert [r.room_id for r in seg.rooms] == list(range(seg.n_rooms))
+    for room in seg.rooms:
+        assert room.point_count == int((seg.labels == room.room_id).sum())
+        assert room.area_m2 == pytest.approx((seg.room_map == room.room_id).sum()
+                                             * seg.grid.voxel_size ** 2)
+    names = [s.name for s in seg.stages]
+    assert names == ['voxelization', 'vertical_morphology', 'dominant_directions', 'interior',
+                     'potential_field', 'visibility', 'clustering', 'labeling']
+    np.testing.assert_allclose(np.abs(seg.dominant_directions @ [1.0, 0.0, 0.0]).max(), 1.0,
+                               atol=0.01)
+
+
+def test_two_rooms_are_found_and_points_follow_them(two_rooms):
+    points, room, seg = two_rooms
+    assert seg.n_rooms == 2
+    for r in (0, 1):
+        lab = seg.labels[room == r]
+        values, counts = np.unique(lab[lab >= 0], return_counts=True)
+        assert counts.max() >= 0.97 * len(lab), (r, values, counts)
+    major = [np.bincount(seg.labels[room == r][seg.labels[room == r] >= 0]).argmax()
+             for r in (0, 1)]
+    assert major[0] != major[1]
+    # room_at on the two room centres
+    np.testing.assert_array_equal(seg.room_at(np.array([[2.0, 1.5], [6.0, 1.5]])), major)
+    assert seg.room_at(np.array([[-5.0, 0.0]]))[0] == -1
+
+
+def test_non_finite_points_get_minus_one_and_change_nothing_else(two_rooms):
+    points, _, seg = two_rooms
+    rng = np.random.default_rng(3)
+    n_bad = 500
+    bad = np.full((n_bad, 3), np.nan)
+    bad[::3, 0] = np.inf
+    bad[1::3] = [1.0, -np.inf, 2.0]
+    at = np.sort(rng.choice(len(points) + n_bad, n_bad, replace=False))
+    mixed = np.empty((len(points) + n_bad, 3))
+    is_bad = np.zeros(len(mixed), dtype=bool)
+    is_bad[at] = True
+    mixed[is_bad], mixed[~is_bad] = bad, points
+    seg2 = segment_rooms(mixed, PERSISTENCE)
+    assert (seg2.labels[is_bad] == -1).all()
+    np.testing.assert_array_equal(seg2.labels[~is_bad], seg.labels)
+    np.testing.assert_array_equal(seg2.room_map, seg.room_map)
+
+
+def test_same_seed_same_result(two_rooms):
+    points, _, seg = two_rooms
+    again = segment_rooms(points, PERSISTENCE)
+    np.testing.assert_array_equal(again.labels, seg.labels)
+
+
+def test_progress_gets_one_line_per_stage():
+    points, _ = two_room_cloud(seed=1, step=0.08)
+    lines = []
+    segment_rooms(points, PERSISTENCE, progress=lines.append)
+    assert len(lines) == 8 and all('\n' not in line for line in lines)
+    assert lines[0].startswith('voxelization: ')
+
+
+def test_two_rooms_paper_clustering():
+    points, room = two_room_cloud(seed=0)
+    seg = segment_rooms(points, SegmentationParams(clustering='paper'))
+    assert seg.n_rooms == 2
+    for r in (0, 1):
+        lab = seg.labels[room == r]
+        assert np.bincount(lab[lab >= 0]).max() >= 0.97 * len(lab)
+
+
+def test_rotated_building_dominant_directions_and_rooms():
+    points, room = two_room_cloud(seed=2)
+    t = np.radians(23.0)
+    rot = np.array([[np.cos(t), -np.sin(t), 0.0], [np.sin(t), np.cos(t), 0.0], [0, 0, 1.0]])
+    seg = segment_rooms(points @ rot.T, PERSISTENCE)
+    yaws = np.degrees(np.arctan2(seg.dominant_directions[:, 1],
+                                 seg.dominant_directions[:, 0])) % 180.0
+    for want in (23.0, 113.0):
+        assert (np.minimum(abs(yaws - want), 180 - abs(yaws - want)) < 3.0).any(), yaws
+    assert seg.n_rooms == 2
+    for r in (0, 1):
+        lab = seg.labels[room == r]
+        assert np.bincount(lab[lab >= 0]).max() >= 0.97 * len(lab)
