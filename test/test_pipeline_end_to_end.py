@@ -1,0 +1,60 @@
+"""End to end on simulated buildings with ground truth (issue 2's acceptance cases)."""
+
+import numpy as np
+import pytest
+from sklearn.metrics import adjusted_rand_score
+
+from room_segmentation.core import segment_rooms
+from room_segmentation.simulation import office_building, simulate, two_room_layout
+
+
+def _score(scan):
+    seg = segment_rooms(scan.points)
+    inside = scan.gt_labels >= 0
+    ari = adjusted_rand_score(scan.gt_labels[inside], seg.labels[inside])
+    n_true = len(np.unique(scan.gt_labels[inside]))
+    return seg, ari, n_true
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('seed', [0, 1])
+def test_two_room_building(seed):
+    scan = simulate(two_room_layout(), seed=seed, n_points=150_000)
+    seg, ari, n_true = _score(scan)
+    assert n_true == 2
+    assert seg.n_rooms == 2
+    assert ari >= 0.9
+    # every point that lies in a room gets a room
+    assert np.mean(seg.labels[scan.gt_labels >= 0] >= 0) > 0.99
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('seed', [0, 1])
+def test_three_rooms_rotated_sloped_furnished(seed):
+    # two rooms and a corridor, the whole building at 33 deg, sloped ceilings, furniture
+    layout = office_building(seed=seed, n_north=2, n_south=0, yaw_deg=33.0, sloped=True,
+                             clutter='normal', corridor_width=2.0)
+    scan = simulate(layout, seed=seed, n_points=150_000)
+    seg, ari, n_true = _score(scan)
+    assert n_true == 3
+    assert seg.n_rooms == 3
+    assert ari >= 0.9
+    # the walls are not axis-aligned: dom1 must follow the building, not x or y
+    dom1 = seg.dominant_directions[0]
+    angle = np.degrees(np.arctan2(dom1[1], dom1[0])) % 90.0
+    assert min(abs(angle - 33.0), abs(angle - 33.0 + 90), abs(angle - 33.0 - 90)) < 4.0
+
+
+@pytest.mark.slow
+def test_labels_follow_input_order_and_nan_rows():
+    scan = simulate(two_room_layout(), seed=0, n_points=100_000)
+    reference = segment_rooms(scan.points).labels
+    perm = np.random.default_rng(0).permutation(len(scan.points))
+    pts = scan.points[perm].copy()
+    pts[::97] = np.nan
+    seg = segment_rooms(pts)
+    assert seg.labels.shape == (len(pts),)
+    assert np.all(seg.labels[::97] == -1)
+    finite = np.isfinite(pts).all(axis=1)
+    same = seg.labels[finite] == reference[perm][finite]
+    assert same.mean() > 0.99
