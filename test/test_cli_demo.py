@@ -39,6 +39,8 @@ def test_demo_writes_everything_and_scores_against_ground_truth(tmp_path, capsys
     assert float(match[3]) == pytest.approx(adjusted_rand_score(gt[keep], labels[keep]),
                                             abs=5e-4)
     assert match[5] == str(folder)
+    # quality floor on the demo building (7 rooms vs 6 true, ARI 0.94 when written)
+    assert float(match[3]) > 0.8 and abs(int(match[1]) - int(match[2])) <= 2
 
 
 def test_demo_bad_output_folder_is_one_line(tmp_path):

@@ -8,6 +8,7 @@ import sys
 import numpy as np
 from PIL import Image
 import pytest
+from sklearn.metrics import adjusted_rand_score
 
 from room_segmentation import __version__, cli
 from room_segmentation.core import SegmentationParams
@@ -87,6 +88,9 @@ def test_segment_writes_every_output_consistently(building):
 
     labels = np.load(out / 'labels.npy')
     assert labels.dtype == np.int32 and labels.shape == (len(points),)
+    # quality floor: the two rooms are found (0.98 when written)
+    assert len(np.unique(labels[labels >= 0])) == 2
+    assert adjusted_rand_score(gt, labels) > 0.9
     head, body = (out / 'rooms.ply').read_bytes().split(b'end_header\n', 1)
     assert f'element vertex {len(points)}'.encode() in head
     rows = np.frombuffer(body, dtype=PLY_ROW)
