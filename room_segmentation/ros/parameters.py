@@ -42,7 +42,7 @@ NODE_PARAMETERS: dict[str, NodeParameter] = {
         1, Interval(int, 1, 1000), 'History depth of the cloud_in subscription.',
         read_only=True),
     'min_interval_s': NodeParameter(
-        1.0, Interval(float, 0.0, 86400.0),
+        5.0, Interval(float, 0.0, 86400.0),
         'Least time between the starts of two segmentations [s]; a cloud arriving sooner waits'
         ' (only the newest waiting cloud is kept).'),
     'publish_markers': NodeParameter(
