@@ -50,7 +50,9 @@ class ExtrusionParams:
     points_per_m2 : float [1/m2]
         Scan density: points per square metre of free floor.
     area_per_scanner : float [m2]
-        One tripod per this much room floor (1..4 per room).
+        One tripod per this much room floor ...
+    length_per_scanner : float [m]
+        ... or per this much of the room's diagonal, whichever asks for more (1..6 per room).
     """
 
     ceiling_height: float = 2.6
@@ -61,6 +63,7 @@ class ExtrusionParams:
     wall_band: float = 0.3
     points_per_m2: float = 1200.0
     area_per_scanner: float = 40.0
+    length_per_scanner: float = 12.0
 
 
 @dataclass
@@ -278,7 +281,8 @@ def place_map_scanners(gt: np.ndarray, free: np.ndarray, params: ExtrusionParams
                        rng: np.random.Generator, height: float = 1.5) -> np.ndarray:
     """Tripods (S, 3) [m]: in each ground-truth room, the free cells farthest from obstacles.
 
-    One tripod per ``area_per_scanner`` of room floor, 1 to 4 per room, spread apart.
+    One tripod per ``area_per_scanner`` of room floor or ``length_per_scanner`` of its diagonal
+    (whichever asks for more), 1 to 6 per room, spread apart.
     """
     from scipy import ndimage
 
@@ -289,7 +293,9 @@ def place_map_scanners(gt: np.ndarray, free: np.ndarray, params: ExtrusionParams
         if len(cells) == 0:
             continue
         area = len(cells) * RESOLUTION ** 2
-        count = int(np.clip(np.ceil(area / params.area_per_scanner), 1, 4))
+        length = float(np.linalg.norm(cells.max(axis=0) - cells.min(axis=0))) * RESOLUTION
+        need = max(area / params.area_per_scanner, length / params.length_per_scanner)
+        count = int(np.clip(np.ceil(need), 1, 6))
         c = clearance[cells[:, 0], cells[:, 1]]
         good = cells[c >= min(0.5, 0.6 * c.max())]
         chosen = [cells[int(np.argmax(c))]]

@@ -55,15 +55,24 @@ def spherical_directions(n_rays: int, model: ScannerModel,
     The grid has equal angular steps in azimuth and elevation, like a terrestrial scanner,
     so the point density on a surface falls with the square of the range.
     """
+    return np.vstack(list(_direction_chunks(n_rays, model, rng, chunk=max(1, n_rays))))
+
+
+def _direction_chunks(n_rays: int, model: ScannerModel, rng: np.random.Generator,
+                      chunk: int = _RAY_CHUNK):
+    """Yield the rays of :func:`spherical_directions` in blocks of whole azimuth columns."""
     span = np.deg2rad(model.max_elevation_deg - model.min_elevation_deg)
     n_el = max(2, int(round(np.sqrt(n_rays * span / (2 * np.pi)))))
     n_az = max(4, int(round(n_rays / n_el)))
-    az = (np.arange(n_az) + rng.random()) * (2 * np.pi / n_az)
-    el = np.deg2rad(model.min_elevation_deg) + (np.arange(n_el) + rng.random()) * span / n_el
-    az, el = np.meshgrid(az, el, indexing='ij')
-    az, el = az.ravel(), el.ravel()
-    ce = np.cos(el)
-    return np.column_stack([ce * np.cos(az), ce * np.sin(az), np.sin(el)])
+    az_phase, el_phase = rng.random(), rng.random()
+    el = np.deg2rad(model.min_elevation_deg) + (np.arange(n_el) + el_phase) * span / n_el
+    se, ce = np.sin(el), np.cos(el)
+    per_block = max(1, chunk // n_el)
+    for start in range(0, n_az, per_block):
+        az = (np.arange(start, min(n_az, start + per_block)) + az_phase) * (2 * np.pi / n_az)
+        ca, sa = np.cos(az)[:, None], np.sin(az)[:, None]
+        yield np.column_stack([(ca * ce).ravel(), (sa * ce).ravel(),
+                               np.broadcast_to(se, (len(az), n_el)).ravel()])
 
 
 def raycast(mesh: TriangleMesh, positions: np.ndarray, n_points: int, model: ScannerModel,
@@ -96,9 +105,7 @@ def raycast(mesh: TriangleMesh, positions: np.ndarray, n_points: int, model: Sca
     per_scanner = int(np.ceil(n_points / max(hit_fraction, 0.05) / len(positions)))
     out_points, out_owner, out_scanner = [], [], []
     for k, origin in enumerate(positions):
-        dirs = spherical_directions(per_scanner, model, rng)
-        for start in range(0, len(dirs), _RAY_CHUNK):
-            d = dirs[start:start + _RAY_CHUNK]
+        for d in _direction_chunks(per_scanner, model, rng):
             t_hit, prim = _cast(scene, o3c, origin, d, model.max_range)
             ok = np.isfinite(t_hit)
             t = t_hit[ok] + rng.normal(0.0, model.range_noise, ok.sum()) \

@@ -78,10 +78,13 @@ class SimulatedScan:
 
 
 def place_scanners(layout: Layout, rng: np.random.Generator, per_room_area: float = 30.0,
-                   max_per_room: int = 3, height: tuple[float, float] = (1.3, 1.7),
-                   wall_clearance: float = 0.5) -> np.ndarray:
-    """Tripod positions (S, 3) [m] in the layout frame: 1..max_per_room per room by floor area.
+                   max_per_room: int = 4, height: tuple[float, float] = (1.3, 1.7),
+                   wall_clearance: float = 0.5, per_room_length: float = 9.0) -> np.ndarray:
+    """Tripod positions (S, 3) [m] in the layout frame, 1..max_per_room per room.
 
+    A room gets one tripod per ``per_room_area`` of floor or per ``per_room_length`` of its
+    diagonal, whichever asks for more (a long corridor is scanned from several places, as a
+    surveyor would).
     Positions are drawn at random inside each room, at least ``wall_clearance`` from its walls
     and outside every furniture footprint, below the ceiling.
     """
@@ -89,8 +92,10 @@ def place_scanners(layout: Layout, rng: np.random.Generator, per_room_area: floa
     out = []
     for i, fp in enumerate(layout.footprints()):
         area = abs(signed_area(fp))
-        count = int(np.clip(np.ceil(area / per_room_area), 1, max_per_room))
         lo, hi = fp.min(axis=0), fp.max(axis=0)
+        length = float(np.linalg.norm(hi - lo))
+        need = max(area / per_room_area, length / per_room_length)
+        count = int(np.clip(np.ceil(need), 1, max_per_room))
         cand = lo + rng.random((400, 2)) * (hi - lo)
         ok = points_in_polygon(cand, fp)
         ok &= distance_to_boundary(cand, fp) >= min(wall_clearance, _inradius(fp) * 0.5)
@@ -154,7 +159,7 @@ def simulate(layout: Layout, seed: int = 0, scanner: str | ScannerModel = 'rayca
     scanner_positions : (S, 3) ndarray [m], optional
         Explicit positions in the layout frame instead of the automatic ones.
     per_room_area : float [m2]
-        One automatic scanner position per this much floor area (1..3 per room).
+        One automatic scanner position per this much floor area (see :func:`place_scanners`).
 
     Returns
     -------
