@@ -37,8 +37,6 @@ def test_histogram_peaks_unimodal():
     assert len(peaks) == 1 and abs(peaks[0] - 2.0) < 0.1
 
 
-@pytest.mark.xfail(strict=True, reason='histogram_peaks reports the empty first bin of a '
-                   'constant sample (0 > -1 padding, 0 >= 0) as a density peak; reported')
 def test_histogram_peaks_constant_sample_has_one_peak():
     peaks = histogram_peaks(np.full(10, 0.7), 16)
     np.testing.assert_allclose(peaks, [0.7], atol=1.0 / 16)

@@ -166,8 +166,6 @@ def test_invalid_yaml_is_a_value_error_naming_the_file(tmp_path):
         SegmentationParams.from_yaml(path)
 
 
-@pytest.mark.xfail(strict=True, reason='params.from_yaml embeds the multi-line str(YAMLError) '
-                   'in its message; reported to the lead')
 def test_invalid_yaml_message_is_one_line(tmp_path):
     path = tmp_path / 'broken.yaml'
     path.write_text('voxel_size: [0.2\nw_vis: : 1\n')

@@ -107,7 +107,8 @@ def histogram_peaks(values: np.ndarray, bins: int) -> np.ndarray:
     hist, edges = np.histogram(values, bins=bins)
     smooth = ndimage.gaussian_filter1d(hist.astype(np.float64), 1.0, mode='constant')
     padded = np.concatenate([[-1.0], smooth, [-1.0]])
-    is_peak = (padded[1:-1] > padded[:-2]) & (padded[1:-1] >= padded[2:])
+    is_peak = ((padded[1:-1] > padded[:-2]) & (padded[1:-1] >= padded[2:])
+               & (padded[1:-1] > 0))
     centres = 0.5 * (edges[:-1] + edges[1:])
     peaks = centres[is_peak]
     if len(peaks) == 0:

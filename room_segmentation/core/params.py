@@ -15,8 +15,11 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field, fields
 import math
+import numbers
 from pathlib import Path
 from typing import Any, Mapping
+
+import numpy as np
 
 
 @dataclass(frozen=True)
@@ -30,12 +33,11 @@ class Interval:
     closed_high: bool = True
 
     def contains(self, value: Any) -> bool:
-        if isinstance(value, bool):
+        if isinstance(value, (bool, np.bool_)):
             return False
-        if self.kind is int and not (isinstance(value, int) or
-                                     (isinstance(value, float) and value.is_integer())):
+        if not isinstance(value, numbers.Real) or not math.isfinite(value):
             return False
-        if not isinstance(value, (int, float)) or not math.isfinite(value):
+        if self.kind is int and not float(value).is_integer():
             return False
         if self.low is not None:
             if value < self.low or (value == self.low and not self.closed_low):
@@ -295,7 +297,11 @@ class SegmentationParams:
         try:
             data = yaml.safe_load(text) or {}
         except yaml.YAMLError as exc:
-            raise ValueError(f'parameter file {path} is not valid YAML: {exc}') from None
+            mark = getattr(exc, 'problem_mark', None)
+            where = f' (line {mark.line + 1}, column {mark.column + 1})' if mark else ''
+            problem = getattr(exc, 'problem', None) or str(exc).splitlines()[0]
+            raise ValueError(f'parameter file {path} is not valid YAML{where}: {problem}'
+                             ) from None
         return cls.from_mapping(_flatten_ros_params(data, path))
 
 
