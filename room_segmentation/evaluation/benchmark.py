@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import json
 import math
+import os
 from pathlib import Path
 import statistics
 import time
@@ -132,8 +133,9 @@ def run_case(case: Case, params=None, picture: Path | None = None) -> CaseResult
     if picture is not None:
         from .pictures import comparison_picture
 
-        comparison_picture(picture, seg, scan, title=f'{case.name}: {metrics.n_pred_rooms} '
-                           f'rooms found, {metrics.n_gt_rooms} true')
+        comparison_picture(picture, seg, scan, title=f'{case.name}: {len(seg.rooms)} rooms '
+                           f'found, {metrics.n_gt_rooms} true, {metrics.room_errors} room '
+                           f'errors, IoU {metrics.iou_mean_gt:.1f} %')
     return CaseResult(case.name, case.tags, len(scan.points), metrics, seconds, t_sim, peak,
                       diagnosis, stages)
 
@@ -227,9 +229,14 @@ def _fmt(v, digits: int = 1) -> str:
 
 
 def markdown_report(suite: str, results: list[dict], summary: dict, command: str,
-                    params: dict, picture_links: dict[str, str] | None = None) -> str:
+                    params: dict, picture_links: dict[str, str] | None = None,
+                    commit: str = 'unknown') -> str:
     """The Markdown page of one benchmark run."""
-    lines = [f'# Benchmark: {suite}', '', f'Reproduce with `{command}`.', '']
+    import platform
+
+    lines = [f'# Benchmark: {suite}', '', f'Reproduce with `{command}` (commit {commit}, '
+             f'Python {platform.python_version()}, {os.cpu_count()} CPUs). Precision, recall '
+             'and IoU in %, over floor area; definitions in docs/evaluation.md.', '']
     bars = check_bars(suite, summary)
     if bars:
         lines += ['## Quality bars', '', '| metric | bar | measured | |', '|---|---|---|---|']

@@ -225,8 +225,9 @@ def configure_benchmark_parser(parser: argparse.ArgumentParser) -> None:
                         help='folder of the Markdown and JSON results (default docs/benchmark)')
     parser.add_argument('--pictures', metavar='DIR', type=Path, default=Path('docs/img'),
                         help='folder of the pictures (default docs/img)')
-    parser.add_argument('--picture-maps', metavar='N', type=int, default=4,
-                        help='draw pictures for the first N cases (default 4; -1 = all)')
+    parser.add_argument('--picture-maps', metavar='N|NAMES', default='4',
+                        help='draw pictures for the first N cases (default 4; -1 = all, 0 = '
+                             'none) or for the comma-separated case names')
     parser.add_argument('--tag', metavar='TAG', default='',
                         help='suffix of the output names, e.g. an ablation variant')
     parser.add_argument('--points', metavar='N', type=int, default=300_000,
@@ -279,8 +280,7 @@ def run_benchmark(args: argparse.Namespace) -> int:
         return _error(exc)
     stem = args.suite + (f'-{args.tag}' if args.tag else '')
     picture_dir = args.pictures / stem
-    n_pic = len(cases) if args.picture_maps < 0 else args.picture_maps
-    pictures = {c.name for c in cases[:n_pic]}
+    pictures = _picture_names(cases, args.picture_maps)
     progress = None if args.quiet else (lambda line: print(f'[{PROG}] {line}',
                                                            file=sys.stderr, flush=True))
     results = run_suite(cases, params=params, jobs=args.jobs,
@@ -293,11 +293,14 @@ def run_benchmark(args: argparse.Namespace) -> int:
         target = picture_dir / f'{name}.png'
         if target.is_file():
             links[name] = _relative(target, args.output)
-    text = markdown_report(args.suite, results, summary, command, params.to_dict(), links)
+    commit = _git_commit()
+    text = markdown_report(args.suite, results, summary, command, params.to_dict(), links,
+                           commit=commit)
     try:
         _write_text(args.output / f'{stem}.md', text)
         _write_text(args.output / f'{stem}.json', json.dumps(
-            {'suite': args.suite, 'tag': args.tag, 'command': command, 'summary': summary,
+            {'suite': args.suite, 'tag': args.tag, 'command': command, 'commit': commit,
+             'summary': summary,
              'params': params.to_dict(), 'results': results}, indent=1))
     except OSError as exc:
         return _error(f'cannot write the results: {exc}')
@@ -311,6 +314,25 @@ def run_benchmark(args: argparse.Namespace) -> int:
     if args.check and not all(ok for *_, ok in bars):
         return 3
     return 0
+
+
+def _picture_names(cases, spec: str) -> set[str]:
+    try:
+        n = int(spec)
+    except ValueError:
+        return {c.name for c in _select(cases, spec)}
+    return {c.name for c in (cases if n < 0 else cases[:n])}
+
+
+def _git_commit() -> str:
+    import subprocess
+
+    try:
+        out = subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], capture_output=True,
+                             text=True, timeout=10, cwd=Path(__file__).resolve().parent)
+    except (OSError, subprocess.SubprocessError):
+        return 'unknown'
+    return out.stdout.strip() or 'unknown'
 
 
 def _relative(target: Path, start: Path) -> str:
