@@ -119,7 +119,7 @@ def _broken(change: str):
     ('int x', "field 'x' has datatype 5; only float32 (7) and float64 (8)"),
     ('count', "field 'y' has count 2, expected 1"),
     ('datatype 9', "field 'z' has unknown datatype 9"),
-    ('empty', 'cloud is empty (1 x 0 points)'),
+    ('empty', 'cloud is empty (0 x 1 points)'),
     ('0 x 0', 'cloud is empty (0 x 0 points)'),
 ])
 def test_malformed_clouds_raise_one_line(change, message):

@@ -75,7 +75,9 @@ class Probe:
 
     def __init__(self) -> None:
         self.node = rclpy.create_node('probe')
-        self.pub = self.node.create_publisher(PointCloud2, 'cloud_in', LATCHED)
+        self.pub = self.node.create_publisher(PointCloud2, 'cloud_in', QoSProfile(
+            depth=5, reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self.received: dict[str, list] = {name: [] for name in OUTPUTS}
         for name, cls in OUTPUTS.items():
             self.node.create_subscription(cls, f'rooms/{name}',
@@ -145,7 +147,8 @@ def session(ros_env, building, tmp_path_factory):
     folder = tmp_path_factory.mktemp('node')
     params_file = folder / 'params.yaml'
     params_file.write_text('room_segmentation_node:\n  ros__parameters:\n'
-                           '    min_interval_s: 0.0\n    input_qos_durability: transient_local\n')
+                           '    min_interval_s: 0.0\n    input_qos_durability: transient_local\n'
+                           '    input_qos_depth: 5\n')
     log_path = folder / 'node.log'
     with open(log_path, 'wb') as log:
         proc = subprocess.Popen(
@@ -266,6 +269,31 @@ def test_get_room_map_service(session, building):
     answer = session['probe'].call(session['probe'].room_map, GetMap.Request())
     np.testing.assert_array_equal(grid_cells(answer.map),
                                   np.where(seg.room_map < 0, -1, seg.room_map))
+
+
+def test_newest_cloud_wins_and_services_answer_during_a_run(session, building):
+    points, seg = building
+    probe = session['probe']
+    before = probe.counts()['cloud']
+    rng = np.random.default_rng(5)
+    subsets = [np.sort(rng.permutation(len(points))[:n]) for n in (len(points) * 3 // 4,
+                                                                   len(points) * 2 // 3)]
+    for cloud in [points[subsets[0]], points[subsets[1]], points]:  # back to back
+        probe.pub.publish(xyz_cloud(cloud))
+    latencies = []
+    while min(probe.counts().values()) < before + 2 and len(latencies) < 400:
+        started = time.monotonic()
+        answer = probe.room_at(*seg.rooms[0].centroid[:2])
+        latencies.append(time.monotonic() - started)
+        assert answer.found
+    assert probe.spin_until(lambda: min(probe.counts().values()) >= before + 2)
+    probe.spin_until(lambda: False, timeout=2.0)  # nothing else may come
+    widths = [m.width for m in probe.received['cloud'][before:]]
+    # the first cloud is segmented; the second waits and is replaced by the third
+    assert widths == [len(subsets[0]), len(points)]
+    assert len(latencies) >= 3 and max(latencies) < 1.0, latencies
+    _, room_ids, _ = read_labelled_cloud(probe.received['cloud'][-1])
+    np.testing.assert_array_equal(room_ids, seg.labels)
 
 
 def test_parameter_changes(session):

@@ -54,12 +54,14 @@ class _LatestCloud:
         self._last_start = -float('inf')
         self.replaced = 0
 
-    def put(self, job: Any) -> None:
+    def put(self, job: Any) -> bool:
+        """Make ``job`` the waiting one; True when it replaced an older waiting job."""
         with self._cond:
-            if self._waiting is not None:
-                self.replaced += 1
+            replaced = self._waiting is not None
+            self.replaced += replaced
             self._waiting = job
             self._cond.notify_all()
+            return replaced
 
     def has_waiting(self) -> bool:
         with self._cond:
@@ -178,7 +180,9 @@ class RoomSegmentationNode(Node):
 
     # --- input and worker -----------------------------------------------------------------
     def _on_cloud(self, msg: Any) -> None:
-        self._mailbox.put(msg)
+        if self._mailbox.put(msg):
+            self.get_logger().debug(
+                f'a newer cloud replaced the waiting one ({self._mailbox.replaced} so far)')
 
     def _work(self) -> None:
         while True:

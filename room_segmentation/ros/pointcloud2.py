@@ -109,7 +109,7 @@ def cloud_to_xyz(msg: Any, skip_nonfinite: bool = True) -> np.ndarray:
     point_step, row_step = int(msg.point_step), int(msg.row_step)
     data = _data_buffer(msg.data)
     if height * width == 0:
-        raise CloudFormatError(f'cloud is empty ({height} x {width} points)')
+        raise CloudFormatError(f'cloud is empty ({width} x {height} points)')
     dtype = xyz_dtype(msg)
     if row_step < width * point_step:
         raise CloudFormatError(
