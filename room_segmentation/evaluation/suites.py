@@ -1,7 +1,8 @@
 """The benchmark suites: named cases that each yield a scan with floor-area ground truth.
 
-* ``synthetic``: 24 seeded simulated buildings (10 non-Manhattan, 6 heavily cluttered,
-  3 with missing tripods), ray-cast with :mod:`room_segmentation.simulation`.
+* ``synthetic``: 24 seeded simulated buildings (13 non-Manhattan: slanted or curved walls or
+  sloped ceilings; 6 heavily cluttered; 3 with missing tripods; 14 turned by a non-axis yaw),
+  ray-cast with :mod:`room_segmentation.simulation`.
 * ``ipa``: the 20 ipa_room_segmentation floor plans, plain and furnished (40 cases).
 * ``rose2``: the 4 ROSE2 laser-SLAM maps.
 
@@ -93,26 +94,26 @@ SYNTHETIC_BUILDINGS: tuple[dict, ...] = (
     dict(n_north=4, n_south=2, clutter='light', corridor_width=2.4),
     # non-Manhattan: slanted walls (30-60 deg), curved facade, sloped ceilings, any yaw
     dict(n_north=3, n_south=2, clutter='normal', slant_deg=35.0, yaw_deg=12.0,
-         room_width=(5.5, 7.0)),
+         room_width=(4.0, 6.0)),
     dict(n_north=2, n_south=2, clutter='normal', slant_deg=40.0, sloped=True,
-         room_width=(6.0, 7.5)),
+         room_width=(4.5, 6.5)),
     dict(n_north=3, n_south=1, clutter='light', curved_end=2.5, yaw_deg=-25.0),
     dict(n_north=2, n_south=2, clutter='normal', curved_end=3.0, slant_deg=30.0,
-         sloped=True, room_width=(5.5, 7.0), yaw_deg=41.0),
-    dict(n_north=4, n_south=3, clutter='normal', slant_deg=32.0, room_width=(5.5, 7.0),
+         sloped=True, room_width=(4.0, 6.0), yaw_deg=41.0),
+    dict(n_north=4, n_south=3, clutter='normal', slant_deg=32.0, room_width=(4.0, 6.0),
          yaw_deg=73.0),
     dict(n_north=3, n_south=2, clutter='light', sloped=True, curved_end=2.0, yaw_deg=-61.0),
-    dict(n_north=3, n_south=3, clutter='normal', slant_deg=45.0, room_width=(7.0, 8.5)),
+    dict(n_north=3, n_south=3, clutter='normal', slant_deg=45.0, room_width=(5.0, 7.0)),
     dict(n_north=2, n_south=1, clutter='normal', slant_deg=36.0, sloped=True,
-         curved_end=2.5, room_width=(5.5, 7.0), yaw_deg=28.0),
+         curved_end=2.5, room_width=(4.0, 6.0), yaw_deg=28.0),
     dict(n_north=3, n_south=2, clutter='normal', sloped=True, yaw_deg=9.0),
     dict(n_north=4, n_south=2, clutter='normal', slant_deg=30.0, curved_end=3.5,
-         room_width=(5.5, 7.0), yaw_deg=-14.0),
+         room_width=(4.0, 6.0), yaw_deg=-14.0),
     # heavily cluttered
     dict(n_north=3, n_south=2, clutter='heavy'),
     dict(n_north=2, n_south=2, clutter='heavy', yaw_deg=33.0),
     dict(n_north=4, n_south=3, clutter='heavy', sloped=True),
-    dict(n_north=3, n_south=2, clutter='heavy', slant_deg=35.0, room_width=(5.5, 7.0),
+    dict(n_north=3, n_south=2, clutter='heavy', slant_deg=35.0, room_width=(4.0, 6.0),
          yaw_deg=-47.0),
     dict(n_north=3, n_south=1, clutter='heavy', curved_end=2.5),
     dict(n_north=3, n_south=3, clutter='heavy', yaw_deg=22.0),
@@ -126,8 +127,8 @@ MISSING_SCANNERS = {3: 0.3, 13: 0.3, 19: 0.3}
 def synthetic_tags(kwargs: dict, index: int) -> tuple[str, ...]:
     """Descriptive tags of a synthetic case."""
     tags = []
-    if kwargs.get('slant_deg') or kwargs.get('curved_end'):
-        tags.append('non-manhattan')
+    if kwargs.get('slant_deg') or kwargs.get('curved_end') or kwargs.get('sloped'):
+        tags.append('non-manhattan')               # walls at 45-60 deg, curved or tilted
     if kwargs.get('sloped'):
         tags.append('sloped')
     if kwargs.get('yaw_deg'):

@@ -52,8 +52,8 @@ def office_building(seed: int = 0, n_north: int = 3, n_south: int = 2,
         Ranges the room sizes are drawn from.
     corridor_width : float [m]
     slant_deg : float [deg]
-        Interior dividing walls are turned by +-``slant_deg`` from the perpendicular to the
-        corridor (alternating), so walls meet at 90 - slant_deg degrees; 0 = Manhattan.
+        Interior dividing walls are turned by ``slant_deg`` from the perpendicular to the
+        corridor (parallel on each side), so walls meet at 90 - slant_deg degrees; 0 = Manhattan.
     curved_end : float [m]
         Bulge of a circular east facade (0 = straight).
     yaw_deg : float [deg]
@@ -75,10 +75,13 @@ def office_building(seed: int = 0, n_north: int = 3, n_south: int = 2,
     d_north = rng.uniform(*room_depth)
     y0, y1 = d_south, d_south + corridor_width
     top = y1 + d_north
-    min_width = room_width[0] + (2.0 * slant * max(d_north, d_south) if slant else 0.0)
-    widths_n = rng.uniform(min_width, max(min_width, room_width[1]) + 0.01, n_north)
+    # dividers on a side are parallel, so every room is a parallelogram except the last one,
+    # which loses slant * depth at its far end: it is drawn that much wider
+    widths_n = rng.uniform(room_width[0], room_width[1], n_north)
+    widths_n[-1] += slant * d_north
     length = float(widths_n.sum())
-    widths_s = _split_length(length, n_south, min_width, rng) if n_south else np.zeros(0)
+    widths_s = _split_length(length, n_south, room_width[0] + slant * d_south, rng) \
+        if n_south else np.zeros(0)
 
     arc = _Arc(length, top, curved_end) if curved_end > 0 else None
     rooms: list[Room] = []
@@ -137,12 +140,12 @@ def _strip(x0: float, x1: float, ya: float, yb: float, arc: _Arc | None) -> np.n
 
 def _side_rooms(widths: np.ndarray, ya: float, yb: float, slant: float, arc: _Arc | None,
                 side: str, rng: np.random.Generator, sloped: bool) -> list[Room]:
-    """Rooms between y = ya and y = yb, west to east, with alternating slanted dividers."""
+    """Rooms between y = ya and y = yb, west to east, with parallel slanted dividers."""
     depth = yb - ya
     xs = np.concatenate([[0.0], np.cumsum(widths)])
     shifts = np.zeros(len(xs))
     for k in range(1, len(xs) - 1):
-        shifts[k] = (1 if k % 2 else -1) * slant * depth
+        shifts[k] = slant * depth
     if side == 'south':                                  # the corridor side is yb
         bottom = xs + shifts
         topx = xs

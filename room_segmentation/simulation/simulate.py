@@ -121,12 +121,23 @@ def _inradius(fp: np.ndarray) -> float:
 
 
 def _spread(cand: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
-    """Farthest-point choice of ``count`` of the candidate positions (M, 2)."""
+    """``count`` well-spread, room-centred positions among the candidates (M, 2).
+
+    Farthest-point start, then a few k-means steps (so tripods sit in the middle of their part
+    of the room rather than in corners), each snapped to the nearest candidate.
+    """
     chosen = [cand[rng.integers(len(cand))]]
     while len(chosen) < min(count, len(cand)):
         d = np.min(np.linalg.norm(cand[:, None] - np.asarray(chosen)[None], axis=-1), axis=1)
         chosen.append(cand[int(np.argmax(d))])
-    return np.asarray(chosen)
+    centres = np.asarray(chosen, dtype=np.float64)
+    for _ in range(10):
+        owner = np.argmin(np.linalg.norm(cand[:, None] - centres[None], axis=-1), axis=1)
+        for k in range(len(centres)):
+            if np.any(owner == k):
+                centres[k] = cand[owner == k].mean(axis=0)
+    snap = np.argmin(np.linalg.norm(cand[:, None] - centres[None], axis=-1), axis=0)
+    return cand[snap]
 
 
 def _footprint_of(item) -> np.ndarray:
