@@ -20,6 +20,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from room_segmentation.core import SegmentationParams, segment_rooms
+from room_segmentation.io.axes import from_z_up, to_z_up
 from room_segmentation.render.palette import room_colours
 from room_segmentation.ros import bag_tools
 from room_segmentation.ros.pointcloud2 import cloud_to_xyz, read_labelled_cloud
@@ -123,6 +124,26 @@ def test_bag_round_trip(tmp_path, clouds, expected, storage):
     (_, pf_map), = outputs['/rooms/pf_map']
     assert pf_map.info.resolution == pytest.approx(seg.grid.voxel_size)
     assert np.asarray(pf_map.data).max() == 100
+
+
+def test_bag_with_y_up_cloud(tmp_path, clouds, expected):
+    """A y-up recording of the building: same labels, maps oriented into the input frame."""
+    y_up = from_z_up(clouds[-1], 'y')
+    in_bag = write_bag(tmp_path / 'in', [y_up], 'sqlite3')
+    assert bag_tools.run_bag(bag_args(str(in_bag), '--topic', TOPIC, '--up', 'y')) == 0
+    outputs = read_outputs(tmp_path / 'in_rooms')
+    (_, labelled), = outputs['/rooms/cloud']
+    xyz, room_ids, _ = read_labelled_cloud(labelled)
+    np.testing.assert_allclose(xyz, y_up.astype(np.float32), atol=1e-6)
+    z_up = to_z_up(y_up.astype(np.float32).astype(np.float64), 'y')
+    np.testing.assert_array_equal(room_ids, segment_rooms(z_up).labels)
+    (_, room_map), = outputs['/rooms/room_map']
+    q = room_map.info.origin.orientation
+    np.testing.assert_allclose([q.x, q.y, q.z, q.w], [-np.sqrt(0.5), 0, 0, np.sqrt(0.5)])
+    corner = room_map.info.origin.position
+    # the map's corner is the z-up grid origin expressed in the y-up input frame
+    grid_origin = to_z_up(np.array([[corner.x, corner.y, corner.z]]), 'y')[0]
+    assert grid_origin[2] == pytest.approx(z_up[:, 2].min(), abs=expected.grid.voxel_size)
 
 
 def test_bag_every_nth_skips_clouds_that_cannot_be_segmented(tmp_path, clouds, capsys):

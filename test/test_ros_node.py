@@ -314,6 +314,27 @@ def test_parameter_changes(session):
         SegmentationParams().voxel_size)
 
 
+def test_min_interval_spaces_segmentations(session, building):
+    points, _ = building
+    probe = session['probe']
+    refused = probe.set_parameter('input_qos_depth', 3.0)
+    assert not refused.successful and 'read-only' in refused.reason
+    refused = probe.set_parameter('min_interval_s', -1.0)
+    assert not refused.successful and 'min_interval_s' in refused.reason
+    assert probe.set_parameter('min_interval_s', 6.0).successful
+    try:
+        stamps = []
+        for _ in range(2):
+            before = min(probe.counts().values())
+            probe.pub.publish(xyz_cloud(points))
+            assert probe.spin_until(lambda b=before: min(probe.counts().values()) > b)
+            stamps.append(time.monotonic())
+        # the second run may start only 6 s after the first started (each run takes ~2 s)
+        assert stamps[1] - stamps[0] > 4.5, stamps
+    finally:
+        assert probe.set_parameter('min_interval_s', 0.0).successful
+
+
 def malformed_clouds(points: np.ndarray) -> dict[str, PointCloud2]:
     good = points[:2000]
     no_z = xyz_cloud(good)
