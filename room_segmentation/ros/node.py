@@ -67,6 +67,10 @@ class _LatestCloud:
         with self._cond:
             return self._waiting is not None
 
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
     def close(self) -> None:
         with self._cond:
             self._closed = True
@@ -95,7 +99,11 @@ class RoomSegmentationNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
-        from room_segmentation_interfaces.msg import Room, RoomArray
+        try:
+            from room_segmentation_interfaces.msg import Room, RoomArray
+        except ImportError as exc:
+            raise ImportError(f'{exc}: build the interface package (scripts/build_interfaces.sh'
+                              ' VENV_DIR, or colcon, see docs/ros.md)') from None
 
         self._room_cls, self._room_array_cls = Room, RoomArray
         self._types = rclpy_types()
@@ -209,6 +217,8 @@ class RoomSegmentationNode(Node):
             self.get_logger().error(
                 f'cloud rejected ({msg.width} x {msg.height} points, frame'
                 f' {msg.header.frame_id!r}): {exc}; keeping the previous result')
+            return
+        if self._mailbox.closed:  # shutting down: the publishers are gone
             return
         self._publish(msg.header, points, seg, up_axis)
         self.get_logger().info(
