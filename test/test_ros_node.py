@@ -426,3 +426,47 @@ def test_bad_params_file_exits_with_one_line(ros_env, tmp_path, text, message):
     assert proc.returncode == 1
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], proc.stderr
+
+
+def test_best_effort_volatile_input(ros_env, building, tmp_path):
+    """input_qos_* select the subscription's QoS: a best-effort, volatile map publisher."""
+    points, seg = building
+    params_file = tmp_path / 'best_effort.yaml'
+    params_file.write_text('room_segmentation_node:\n  ros__parameters:\n'
+                           "    input_qos_reliability: 'best_effort'\n"
+                           "    input_qos_durability: 'volatile'\n    min_interval_s: 0.0\n")
+    domain = (int(ros_env['ROS_DOMAIN_ID']) + 25) % 101
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'room_segmentation.node', '--ros-args',
+         '--params-file', str(params_file)],
+        env=dict(ros_env, ROS_DOMAIN_ID=str(domain)), stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT, text=True)
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    try:
+        node = rclpy.create_node('best_effort_probe', context=context)
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        pub = node.create_publisher(PointCloud2, 'cloud_in', QoSProfile(
+            depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
+            durability=DurabilityPolicy.VOLATILE))
+        received = []
+        node.create_subscription(PointCloud2, 'rooms/cloud', received.append, LATCHED)
+        end = time.monotonic() + TIMEOUT
+        while pub.get_subscription_count() == 0 and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        assert pub.get_subscription_count() == 1, 'the node did not subscribe'
+        cloud, next_publish = xyz_cloud(points), 0.0
+        while not received and time.monotonic() < end:  # best effort: publish until heard
+            if time.monotonic() > next_publish:
+                pub.publish(cloud)
+                next_publish = time.monotonic() + 1.0
+            executor.spin_once(timeout_sec=0.05)
+        assert received, 'no result for a best-effort cloud'
+        np.testing.assert_array_equal(read_labelled_cloud(received[0])[1], seg.labels)
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=10)
+    assert proc.returncode == 0 and 'best_effort, volatile' in out, out
