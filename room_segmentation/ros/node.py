@@ -179,10 +179,10 @@ class RoomSegmentationNode(Node):
             return SetParametersResult(successful=False, reason=str(exc))
         self._params = params
         self._node_values.update(node)
-        if algorithm and self._last_cloud is not None and not self._mailbox.has_waiting():
+        changed = sorted(algorithm) + (['up_axis'] if 'up_axis' in node else [])
+        if changed and self._last_cloud is not None and not self._mailbox.has_waiting():
             self.get_logger().info(
-                f'parameters changed ({", ".join(sorted(algorithm))}): re-segmenting the last'
-                ' cloud')
+                f'parameters changed ({", ".join(changed)}): re-segmenting the last cloud')
             self._mailbox.put(self._last_cloud)
         return SetParametersResult(successful=True)
 
@@ -274,7 +274,7 @@ class RoomSegmentationNode(Node):
             response.message = 'point is inside the map but in no room'
             return response
         response.found, response.room_id = True, room_id
-        response.room = result.rooms[room_id]
+        response.room = result.rooms.get(room_id, response.room)
         return response
 
     def _get_room_map(self, request: Any, response: Any) -> Any:
