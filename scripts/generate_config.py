@@ -9,8 +9,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 NODE_KEYS = [
     ('input_qos_reliability', "'reliable'", "QoS of cloud_in: 'reliable' or 'best_effort'"),
-    ('input_qos_durability', "'transient_local'",
-     "QoS of cloud_in: 'volatile' or 'transient_local' (latched maps)"),
+    ('input_qos_durability', "'volatile'",
+     "cloud_in QoS: 'volatile' (any publisher) or 'transient_local' (latched maps only)"),
     ('input_qos_depth', '1', 'QoS history depth of cloud_in'),
     ('min_interval_s', '5.0', 'Least time between two segmentations of a growing map [s]'),
     ('publish_markers', 'true', 'Publish rooms/markers (room ids and outlines for RViz)'),
