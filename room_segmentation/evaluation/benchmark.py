@@ -4,10 +4,10 @@ For every case: build its scan (simulation or map extrusion), run
 :func:`room_segmentation.core.segment_rooms` with one parameter set, score the labels with
 :func:`.metrics.evaluate_points`, and record a per-stage diagnosis:
 
-* ``interior %``: ground-truth floor cells whose column holds interior free space (§3.1);
-* ``leak %``: interior cells outside every ground-truth room (and not next to one);
-* ``labelled %``: ground-truth floor cells with a room in the room map (§3.3);
-* ``merged``: ground-truth rooms whose best segment is also the best segment of another room;
+* ``interior %``: ground-truth floor within one voxel of an interior stack (§3.1);
+* ``leak %``: interior cells farther than 0.5 m from every ground-truth room;
+* ``labelled %``: ground-truth floor cells with a predicted room (§3.3-3.4);
+* ``merged``: ground-truth rooms whose largest segment is also the largest of another room;
 * ``split``: ground-truth rooms covered for >= 20 % each by two or more segments.
 """
 
@@ -24,7 +24,13 @@ from typing import Callable
 
 import numpy as np
 
-from .metrics import FloorMetrics, evaluate_points
+from .metrics import (
+    FloorMetrics,
+    adjusted_rand_index,
+    evaluate_points,
+    floor_metrics,
+    rasterize_labels,
+)
 from .suites import Case
 
 QUALITY_BARS = {
@@ -61,8 +67,28 @@ class CaseResult:
         }
 
 
-def diagnose(seg, gt: np.ndarray, origin: np.ndarray, cell: float) -> dict:
-    """Per-stage diagnosis of a :class:`~room_segmentation.core.Segmentation` (see module doc)."""
+def diagnose(seg, gt: np.ndarray, origin: np.ndarray, cell: float, pred: np.ndarray) -> dict:
+    """Per-stage diagnosis of a :class:`~room_segmentation.core.Segmentation`.
+
+    Parameters
+    ----------
+    seg : Segmentation
+    gt : (nx, ny) int
+        Ground-truth room per floor cell.
+    origin : (2,) [m], cell : float [m]
+        Grid of ``gt``.
+    pred : (nx, ny) int
+        The predicted labels projected onto the same cells (as the metrics use them).
+
+    Returns
+    -------
+    dict
+        interior_pct: ground-truth floor within one voxel of an interior stack (§3.1; the
+        voxel band along walls is busy, so it does not count as a miss); leak_pct: interior area
+        farther than 0.5 m from every ground-truth room; labelled_pct: ground-truth floor with a
+        predicted room (§3.3-3.4); merged: ground-truth rooms whose largest segment is also the
+        largest of another room; split: rooms covered >= 20 % each by two or more segments.
+    """
     from scipy import ndimage
 
     nx, ny = gt.shape
@@ -72,34 +98,31 @@ def diagnose(seg, gt: np.ndarray, origin: np.ndarray, cell: float) -> dict:
     vx, vy = seg.room_map.shape
     ok = (vij[:, 0] >= 0) & (vij[:, 0] < vx) & (vij[:, 1] >= 0) & (vij[:, 1] < vy)
     interior2d = seg.interior_mask.any(axis=2)
+    near_interior = ndimage.binary_dilation(interior2d, structure=np.ones((3, 3), bool))
     inter = np.zeros(len(xy), dtype=bool)
-    room = np.full(len(xy), -1, dtype=np.int64)
+    covered = np.zeros(len(xy), dtype=bool)
     inter[ok] = interior2d[vij[ok, 0], vij[ok, 1]]
-    room[ok] = seg.room_map[vij[ok, 0], vij[ok, 1]]
-    inter, room = inter.reshape(gt.shape), room.reshape(gt.shape)
+    covered[ok] = near_interior[vij[ok, 0], vij[ok, 1]]
+    inter, covered = inter.reshape(gt.shape), covered.reshape(gt.shape)
     in_gt = gt >= 0
     near_gt = ndimage.binary_dilation(in_gt, iterations=max(1, int(round(0.5 / cell))))
-    # merges / splits from the overlap of rooms and room-map segments
-    merged = split = 0
+    split = 0
     best_of = {}
     for g in np.unique(gt[in_gt]):
-        seg_ids, counts = np.unique(room[(gt == g) & (room >= 0)], return_counts=True)
+        seg_ids, counts = np.unique(pred[(gt == g) & (pred >= 0)], return_counts=True)
         if len(seg_ids) == 0:
             continue
         best_of[int(g)] = int(seg_ids[np.argmax(counts)])
-        size = int((gt == g).sum())
-        if np.sum(counts >= 0.2 * size) >= 2:
+        if np.sum(counts >= 0.2 * (gt == g).sum()) >= 2:
             split += 1
     values = list(best_of.values())
     merged = sum(1 for v in values if values.count(v) > 1)
-    cells_cell = cell * cell
     return {
-        'interior_pct': round(100.0 * float(inter[in_gt].mean()), 1),
+        'interior_pct': round(100.0 * float(covered[in_gt].mean()), 1),
         'leak_pct': round(100.0 * float((inter & ~near_gt).sum()) / max(1, inter.sum()), 1),
-        'labelled_pct': round(100.0 * float((room[in_gt] >= 0).mean()), 1),
+        'labelled_pct': round(100.0 * float((pred[in_gt] >= 0).mean()), 1),
         'merged': merged,
         'split': split,
-        'interior_m2': round(float(inter.sum()) * cells_cell, 1),
     }
 
 
@@ -124,9 +147,11 @@ def run_case(case: Case, params=None, picture: Path | None = None) -> CaseResult
         return CaseResult(case.name, case.tags, len(scan.points), metrics, seconds, t_sim, 0,
                           error=f'segment: {exc}')
     seconds = time.perf_counter() - t1
-    metrics = evaluate_points(scan.points, seg.labels, scan.gt_raster, scan.origin, scan.cell,
-                              gt_labels=scan.gt_labels)
-    diagnosis = diagnose(seg, scan.gt_raster, scan.origin, scan.cell)
+    pred = rasterize_labels(scan.points[:, :2], seg.labels, scan.origin, scan.cell,
+                            scan.gt_raster.shape)
+    metrics = floor_metrics(scan.gt_raster, pred)
+    metrics.ari = adjusted_rand_index(scan.gt_labels, seg.labels)
+    diagnosis = diagnose(seg, scan.gt_raster, scan.origin, scan.cell, pred)
     stages = [{'name': s.name, 'seconds': round(s.seconds, 3),
                'peak_rss_bytes': int(s.peak_rss_bytes)} for s in seg.stages]
     peak = max((s.peak_rss_bytes for s in seg.stages), default=0)
@@ -274,10 +299,10 @@ def markdown_report(suite: str, results: list[dict], summary: dict, command: str
             f'{_fmt(m["recall_micro"])} | {_fmt(m["iou_mean_gt"])} | {_fmt(m["ari"], 3)} | '
             f'{_fmt(r["seconds"])} | {_fmt(r["peak_rss_bytes"] / 2**20, 0)} |')
     lines += ['', '## Per stage (what goes wrong where)', '',
-              'interior % = ground-truth floor covered by interior free space (§3.1); leak % = '
-              'interior area farther than 0.5 m from every ground-truth room; labelled % = '
-              'ground-truth floor with a room in the room map (§3.3); merged / split = '
-              'ground-truth rooms merged with another / split into several segments (§3.3).',
+              'interior % = ground-truth floor within one voxel of interior free space (§3.1); '
+              'leak % = interior area farther than 0.5 m from every ground-truth room; '
+              'labelled % = ground-truth floor with a predicted room (§3.3-3.4); merged / split '
+              '= ground-truth rooms merged with another / split into several segments (§3.3).',
               '', '| map | interior % | leak % | labelled % | merged | split | note |',
               '|---|---|---|---|---|---|---|']
     for r in results:

@@ -38,15 +38,20 @@ class ExtrusionParams:
     furniture_height : float [m]
         Height of occupied blobs classed as furniture.
     min_wall_area : float [m2]
-        Occupied blobs smaller than this (and shorter than ``min_wall_length``) are furniture.
+        Occupied blobs smaller than this are never part of the main wall structure.
     min_wall_length : float [m]
-        Blobs whose bounding-box diagonal reaches this are walls however thin.
+        Blobs detached from the main wall structure are walls only when their bounding-box
+        diagonal reaches this; otherwise furniture.
     main_structure_fraction : float
-        Blobs smaller than this fraction of the largest blob are furniture too (detached from
-        the main wall structure); 0 = off.
+        Blobs of at least this fraction of the largest blob's area form the main wall
+        structure.
     wall_band : float [m]
         ipa maps only: non-free pixels within this distance of free space are walls, the rest
         is unknown (their walls are drawn in a grey close to the background grey).
+    floor_under_unknown_rooms : bool
+        Unknown pixels inside a ground-truth room (floor the 2D laser did not see behind
+        clutter, which a 3D scanner would see) get floor and ceiling too; no wall is added, so
+        room boundaries still come from the map only.
     points_per_m2 : float [1/m2]
         Scan density: points per square metre of free floor.
     area_per_scanner : float [m2]
@@ -58,9 +63,10 @@ class ExtrusionParams:
     ceiling_height: float = 2.6
     furniture_height: float = 0.8
     min_wall_area: float = 0.5
-    min_wall_length: float = 1.5
-    main_structure_fraction: float = 0.0
+    min_wall_length: float = 4.0
+    main_structure_fraction: float = 0.1
     wall_band: float = 0.3
+    floor_under_unknown_rooms: bool = True
     points_per_m2: float = 1200.0
     area_per_scanner: float = 40.0
     length_per_scanner: float = 12.0
@@ -213,9 +219,11 @@ def classify_occupied(occupied: np.ndarray, params: ExtrusionParams = ExtrusionP
                       ) -> tuple[np.ndarray, np.ndarray]:
     """Split occupied cells (nx, ny) bool into walls and low furniture.
 
-    Blobs are 8-connected after closing 0.1 m gaps.  A blob is a wall when its area is at least
-    ``min_wall_area`` or its bounding box is at least ``min_wall_length`` long, and it is not
-    smaller than ``main_structure_fraction`` of the largest blob; every other blob is furniture.
+    Blobs are 8-connected after closing gaps of up to 0.2 m.  The *main wall structure* is every
+    blob of at least ``main_structure_fraction`` of the largest blob's area (and at least
+    ``min_wall_area``); those are walls.  A blob detached from it is a wall only when its
+    bounding box is at least ``min_wall_length`` long (a broken or free-standing wall);
+    everything else (desk rows, cupboards, bins, pillars) is low furniture.
     """
     from scipy import ndimage
 
@@ -227,8 +235,9 @@ def classify_occupied(occupied: np.ndarray, params: ExtrusionParams = ExtrusionP
     for k, sl in enumerate(ndimage.find_objects(lab), start=1):
         if sl is not None:
             length[k] = np.hypot(sl[0].stop - sl[0].start, sl[1].stop - sl[1].start) * RESOLUTION
-    big = (area >= params.min_wall_area) | (length >= params.min_wall_length)
-    is_wall = big & (area >= params.main_structure_fraction * area.max())
+    main = (area >= params.main_structure_fraction * area.max()) & \
+        (area >= params.min_wall_area)
+    is_wall = main | (length >= params.min_wall_length)
     is_wall[0] = False
     walls = occupied & is_wall[lab]
     return walls, occupied & ~walls
@@ -261,8 +270,12 @@ def rectangles(mask: np.ndarray) -> np.ndarray:
 
 
 def extrusion_mesh(free: np.ndarray, walls: np.ndarray, furniture: np.ndarray,
-                   params: ExtrusionParams = ExtrusionParams()) -> TriangleMesh:
-    """Walls, furniture, floor and ceiling as boxes and quads (owner -1: ground truth is 2D)."""
+                   params: ExtrusionParams = ExtrusionParams(),
+                   extra_floor: np.ndarray | None = None) -> TriangleMesh:
+    """Walls, furniture, floor and ceiling as boxes and quads (owner -1: ground truth is 2D).
+
+    Floor and ceiling cover ``free | furniture | extra_floor`` (all (nx, ny) bool).
+    """
     mb = MeshBuilder()
     r = RESOLUTION
     h = params.ceiling_height
@@ -270,7 +283,10 @@ def extrusion_mesh(free: np.ndarray, walls: np.ndarray, furniture: np.ndarray,
         for i0, j0, i1, j1 in rectangles(mask):
             mb.add_box(((i0 + i1) * r / 2, (j0 + j1) * r / 2), ((i1 - i0) * r, (j1 - j0) * r,
                        height), 0.0, 0.0, -1)
-    for i0, j0, i1, j1 in rectangles(free | furniture):
+    floor = free | furniture
+    if extra_floor is not None:
+        floor = floor | (extra_floor & ~walls)
+    for i0, j0, i1, j1 in rectangles(floor):
         x0, y0, x1, y1 = i0 * r, j0 * r, i1 * r, j1 * r
         for z in (0.0, h):
             mb.add_quad(np.array([[x0, y0, z], [x1, y0, z], [x1, y1, z], [x0, y1, z]]), -1)
@@ -365,7 +381,8 @@ def extrude_map(map_path: str | Path, gt_path: str | Path, fmt: str, seed: int =
     free, occupied = read_occupancy(map_path, fmt, params)
     gt = read_ground_truth(gt_path, fmt, shape=free.shape, free=free)
     walls, furniture = classify_occupied(occupied, params)
-    mesh = extrusion_mesh(free, walls, furniture, params)
+    unknown_room = (gt >= 0) & ~free & ~occupied if params.floor_under_unknown_rooms else None
+    mesh = extrusion_mesh(free, walls, furniture, params, extra_floor=unknown_room)
     positions = place_map_scanners(gt, free, params, rng)
     if len(positions) == 0:
         raise ValueError(f'{gt_path}: no ground-truth room overlaps the free space of the map')
