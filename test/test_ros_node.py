@@ -280,17 +280,23 @@ def test_newest_cloud_wins_and_services_answer_during_a_run(session, building):
                                                                    len(points) * 2 // 3)]
     for cloud in [points[subsets[0]], points[subsets[1]], points]:  # back to back
         probe.pub.publish(xyz_cloud(cloud))
+    def full_cloud_done():
+        clouds = probe.received['cloud'][before:]
+        return bool(clouds) and clouds[-1].width == len(points) and \
+            min(probe.counts().values()) >= before + len(clouds)
+
     latencies = []
-    while min(probe.counts().values()) < before + 2 and len(latencies) < 400:
+    while not full_cloud_done() and len(latencies) < 400:
         started = time.monotonic()
         answer = probe.room_at(*seg.rooms[0].centroid[:2])
         latencies.append(time.monotonic() - started)
         assert answer.found
-    assert probe.spin_until(lambda: min(probe.counts().values()) >= before + 2)
+    assert probe.spin_until(full_cloud_done)
     probe.spin_until(lambda: False, timeout=2.0)  # nothing else may come
     widths = [m.width for m in probe.received['cloud'][before:]]
-    # the first cloud is segmented; the second waits and is replaced by the third
-    assert widths == [len(subsets[0]), len(points)]
+    # The newest cloud wins: the second one either waits and is replaced by the third while
+    # the first runs, or (when all three arrive before the worker wakes) only the third runs.
+    assert widths in ([len(subsets[0]), len(points)], [len(points)]), widths
     assert len(latencies) >= 3 and max(latencies) < 1.0, latencies
     _, room_ids, _ = read_labelled_cloud(probe.received['cloud'][-1])
     np.testing.assert_array_equal(room_ids, seg.labels)
