@@ -46,6 +46,8 @@ room_segmentation_node:
     min_room_area: 1.0  # Rooms smaller than this floor area are merged into their neighbour [m2].
     saddle_ratio: 0.75  # 'persistence' only: two PF peaks are separate rooms when saddle < ratio * lower peak.
     min_persistence: 0.25  # 'persistence' only: and when lower peak - saddle exceeds this [m].
+    vis_merge_threshold: 0.25  # 'persistence' only: peaks whose D_vis (Eq. (3)) is below this are one room; 0 = off.
+    pf_cap: 1.5  # 'persistence' only: PF above this counts as this (large rooms, clutter) [m]; 0 = off.
     busy_neighbours: 10  # Each busy voxel takes the majority label of this many nearest labelled free voxels.
     busy_max_distance: 0.6  # A busy voxel farther than this from every labelled free voxel stays unlabelled [m].
     random_seed: 0  # Seed for every random choice (direction sampling, k-means initialisation).

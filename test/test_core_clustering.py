@@ -6,6 +6,7 @@ from scipy import ndimage
 from scipy.stats import norm
 
 from room_segmentation.core import SegmentationParams
+from room_segmentation.core import clustering as _clustering
 from room_segmentation.core.cells import neighbour_pairs, symmetric_graph
 from room_segmentation.core.clustering import (
     CellFeatures,
@@ -189,3 +190,20 @@ def test_neighbour_pairs_8_neighbourhood_once():
     assert len(pairs) == len(a) == 20                  # 12 axis + 8 diagonal pairs in 3 x 3
     for x, y in zip(a, b):
         assert np.abs(cells[x] - cells[y]).max() == 1
+
+
+def test_peaks_that_see_the_same_space_are_one_room():
+    cells = np.array([[0, 0], [5, 0], [10, 0], [15, 0]])
+    vis = np.zeros((4, 10), dtype=bool)
+    vis[0, :6] = True
+    vis[1, :5] = True           # nearly the same view as 0 -> same room
+    vis[2, 6:] = True           # disjoint view -> another room
+    # superpixel 3 sees nothing: no evidence, never grouped
+    feat = _clustering.CellFeatures(cells=cells, xy=cells * 0.18, pf=np.ones(4),
+                                   superpixel=np.arange(4), visibility=vis)
+    params = SegmentationParams()
+    groups = _clustering._see_each_other(feat, [0, 1, 2, 3], params)
+    assert groups[0] == groups[1]
+    assert len({groups[0], groups[2], groups[3]}) == 3
+    off = _clustering._see_each_other(feat, [0, 1], params.replace(vis_merge_threshold=0.0))
+    assert off.tolist() == [0, 1]

@@ -4,6 +4,7 @@ from core_fixtures import two_room_grid
 import numpy as np
 import pytest
 
+from room_segmentation.core import visibility as _visibility
 from room_segmentation.core.visibility import (
     farthest_point_targets,
     superpixels,
@@ -171,3 +172,22 @@ def test_farthest_point_targets_second_pick_is_the_farthest_point():
         d3 = np.minimum(d, np.linalg.norm(g - g[chosen[1]], axis=1))
         assert d3[chosen[2]] == d3.max()
     assert len(farthest_point_targets(g, 100, np.random.default_rng(0))) == 25
+
+
+def test_top_free_voxel_stays_under_the_ceiling():
+    # a low room (ceiling at z=6) next to a higher one: interior continues above the low
+    # ceiling (z=7, 8); the visibility source must be the voxel under the ceiling
+    interior_mask = np.zeros((2, 1, 10), dtype=bool)
+    busy = np.zeros_like(interior_mask)
+    busy[:, :, 0] = True
+    busy[0, 0, 6] = True
+    busy[1, 0, 9] = True
+    interior_mask[0, 0, 1:6] = True
+    interior_mask[0, 0, 7:9] = True
+    interior_mask[1, 0, 1:9] = True
+    cells, top = _visibility.top_free_voxels(interior_mask, busy)
+    assert cells.tolist() == [[0, 0], [1, 0]]
+    assert top.tolist() == [5, 8]
+    # without busy: the plain highest interior voxel
+    _, top_plain = _visibility.top_free_voxels(interior_mask)
+    assert top_plain.tolist() == [8, 8]

@@ -17,7 +17,7 @@ distance lives on a sparse neighbourhood graph.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import ndimage
@@ -288,9 +288,17 @@ def cluster_persistence(feat: CellFeatures, graph, params) -> np.ndarray:
     are born at PF maxima and merge at saddles (doorways). At a merge, a child component is
     *significant* when its peak exceeds the saddle by ``min_persistence`` and the saddle is
     below ``saddle_ratio`` times its peak, and it covers at least min_room_area / 4 at that
-    level. When two or more children are significant, each becomes a room seed (the cells it
+    level. Significant children whose peaks see the same space (D_vis of Eq. (3) between their
+    top free voxels below ``vis_merge_threshold``) are one room narrowed by furniture, not two
+    rooms behind a door: a lintel or a wall above a doorway hides one side's ceiling from the
+    other (§3.2). When two or more such groups remain, each becomes a room seed (the cells it
     had just above the saddle). A component that never took part in a split is a seed as a
     whole. Seeds then grow along Eq. (2) paths.
+
+    In rooms wider than about twice their height the anisotropic PF saturates at the distance
+    to the ceiling, and there furniture lowers the stack maximum by its own height (the free
+    space starts above it). ``cluster_cells`` therefore caps the PF at ``pf_cap`` before this
+    step, so such dips inside large rooms are not mistaken for doorways.
 
     Returns
     -------
@@ -304,6 +312,8 @@ def cluster_persistence(feat: CellFeatures, graph, params) -> np.ndarray:
     ii, jj = feat.cells[:, 0] - i0, feat.cells[:, 1] - j0
     image = np.full(shape, -np.inf)
     image[ii, jj] = pf
+    cell_index = np.full(shape, -1, dtype=np.int64)
+    cell_index[ii, jj] = np.arange(len(pf))
     step = s / 4.0
     levels = np.arange(pf.max(), pf.min() - step, -step)
     min_cells = max(1, int(round(params.min_room_area / 4.0 / s ** 2)))
@@ -331,13 +341,19 @@ def cluster_persistence(feat: CellFeatures, graph, params) -> np.ndarray:
                        if prev_peak[ch] - t >= params.min_persistence
                        and t <= params.saddle_ratio * prev_peak[ch]
                        and prev_area[ch] >= min_cells]
-                if len(sig) >= 2:
-                    for ch in sig:
-                        if not prev_seeded[ch + 1]:
-                            in_child = prev_lab[ii, jj] == ch + 1
-                            seeds[in_child & (seeds < 0)] = n_seeds
-                            n_seeds += 1
-                    seeded[c] = True
+                if len(sig) < 2:
+                    continue
+                groups = _see_each_other(feat, [cell_index[reps[ch]] for ch in sig], params)
+                if groups.max() == 0:
+                    continue  # they all see the same space: one room narrowed, not a door
+                for g in range(int(groups.max()) + 1):
+                    members = [sig[k] for k in np.nonzero(groups == g)[0]]
+                    if any(prev_seeded[ch + 1] for ch in members):
+                        continue
+                    in_group = np.isin(prev_lab[ii, jj], np.asarray(members) + 1)
+                    seeds[in_group & (seeds < 0)] = n_seeds
+                    n_seeds += 1
+                seeded[c] = True
             np.logical_or.at(seeded, parent, prev_seeded[1:])
         prev_lab, prev_peak, prev_area, prev_seeded = lab, peak, area, seeded
     # components that never split are rooms on their own
@@ -349,6 +365,35 @@ def cluster_persistence(feat: CellFeatures, graph, params) -> np.ndarray:
                 n_seeds += 1
     grown, _ = grow_clusters(graph, seeds)
     return grown
+
+
+def _see_each_other(feat: CellFeatures, cells: list[int], params) -> np.ndarray:
+    """Group cells whose visibility vectors nearly agree (D_vis < ``vis_merge_threshold``).
+
+    Parameters
+    ----------
+    feat : CellFeatures
+    cells : list of int
+        One representative cell per candidate room.
+    params : SegmentationParams
+
+    Returns
+    -------
+    (len(cells),) int64 ndarray
+        Group id per cell, 0..G-1. Without visibility every cell is its own group. Two cells
+        that see nothing at all are not grouped (no evidence).
+    """
+    n = len(cells)
+    if feat.visibility is None or params.vis_merge_threshold <= 0:
+        return np.arange(n, dtype=np.int64)
+    vis = feat.visibility[feat.superpixel[np.asarray(cells)]]
+    a, b = np.triu_indices(n, k=1)
+    tot = vis[a].sum(axis=1) + vis[b].sum(axis=1)
+    d = visibility_distance(vis[a], vis[b])
+    close = (d < params.vis_merge_threshold) & (tot > 0)
+    graph = symmetric_graph(n, a[close], b[close], np.ones(int(close.sum())))
+    _, groups = csgraph.connected_components(graph, directed=False)
+    return relabel(groups)
 
 
 def cluster_cells(feat: CellFeatures, params) -> np.ndarray:
@@ -364,10 +409,13 @@ def cluster_cells(feat: CellFeatures, params) -> np.ndarray:
     (C,) int64 ndarray
         Room id 0..K-1 per cell.
     """
-    graph = cell_graph(feat, params)
     if params.clustering == 'paper':
+        graph = cell_graph(feat, params)
         labels = cluster_paper(feat, graph, params)
     else:
+        if params.pf_cap > 0:
+            feat = replace(feat, pf=np.minimum(feat.pf, params.pf_cap))
+        graph = cell_graph(feat, params)
         labels = cluster_persistence(feat, graph, params)
     # isolated islands the growth could not reach become their own room
     if (labels < 0).any():

@@ -121,6 +121,8 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     'min_room_area': Interval(float, 0.0, None),
     'saddle_ratio': Interval(float, 0.0, 1.0),
     'min_persistence': Interval(float, 0.0, None),
+    'vis_merge_threshold': Interval(float, 0.0, 1.0),
+    'pf_cap': Interval(float, 0.0, None),
     # 3.4 back to 3D
     'busy_neighbours': Interval(int, 1, 100),
     'busy_max_distance': Interval(float, 0.0, None, closed_low=False),
@@ -217,6 +219,10 @@ class SegmentationParams:
     """'persistence' only: two PF peaks are separate rooms when saddle < ratio * lower peak."""
     min_persistence: float = 0.25
     """'persistence' only: and when lower peak - saddle exceeds this [m]."""
+    vis_merge_threshold: float = 0.25
+    """'persistence' only: peaks whose D_vis (Eq. (3)) is below this are one room; 0 = off."""
+    pf_cap: float = 1.5
+    """'persistence' only: PF above this counts as this (large rooms, clutter) [m]; 0 = off."""
 
     # --- §3.4 back to 3D --------------------------------------------------------------------
     busy_neighbours: int = 10

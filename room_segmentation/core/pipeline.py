@@ -132,7 +132,7 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
         pf_map = potential_field.pf_map_2d(pf3d)
 
     with prof.stage('visibility'):
-        cells, top_z = visibility.top_free_voxels(interior_mask)
+        cells, top_z = visibility.top_free_voxels(interior_mask, busy)
         block = max(1, int(round(params.superpixel_size / s)))
         superpixel = visibility.superpixels(cells, block)
         cell_pf = pf_map[cells[:, 0], cells[:, 1]].astype(np.float64)

@@ -21,14 +21,22 @@ import numpy as np
 from scipy.sparse import csgraph
 
 from .cells import neighbour_pairs, symmetric_graph
+from .interior import busy_below_above
 
 
-def top_free_voxels(interior: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The highest interior free voxel of every stack (§3.2).
+def top_free_voxels(interior: np.ndarray, busy: np.ndarray | None = None
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """The highest interior free voxel of every stack (§3.2), under its ceiling.
+
+    Interior space can continue above a low ceiling when a neighbouring room is higher (the
+    enclosure of Eq. (1) holds there: busy below, walls of the higher rooms around). A ray
+    from up there flies over every wall, so when ``busy`` is given the highest interior voxel
+    *that has a busy voxel above it* is taken; stacks with none keep their highest voxel.
 
     Parameters
     ----------
     interior : (nx, ny, nz) bool ndarray
+    busy : (nx, ny, nz) bool ndarray, optional
 
     Returns
     -------
@@ -40,6 +48,12 @@ def top_free_voxels(interior: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     nz = interior.shape[2]
     has = interior.any(axis=2)
     top = nz - 1 - np.argmax(interior[:, :, ::-1], axis=2)
+    if busy is not None:
+        _, above = busy_below_above(busy)
+        covered = interior & above
+        has_cov = covered.any(axis=2)
+        top_cov = nz - 1 - np.argmax(covered[:, :, ::-1], axis=2)
+        top = np.where(has_cov, top_cov, top)
     cells = np.argwhere(has)
     return cells, top[has]
 
