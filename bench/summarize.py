@@ -21,8 +21,9 @@ def _f(v, digits=1):
 
 def main(folder: str = 'docs/benchmark') -> int:
     rows = []
-    for path in sorted(Path(folder).glob('*.json')):
-        data = json.loads(path.read_text())
+    runs = [(json.loads(p.read_text()), p) for p in Path(folder).glob('*.json')]
+    runs.sort(key=lambda run: (run[0]['suite'], bool(run[0].get('tag')), run[0].get('tag')))
+    for data, path in runs:
         s = data.get('summary', {})
         rows.append(
             f'| {data["suite"]} | {data.get("tag") or "default"} | {s.get("scored")} | '
