@@ -278,6 +278,7 @@ def run_benchmark(args: argparse.Namespace) -> int:
         args.output.mkdir(parents=True, exist_ok=True)
     except (EvaluationInputError, ValueError, OSError) as exc:
         return _error(exc)
+    commit = _git_commit()                         # the code this process runs
     stem = args.suite + (f'-{args.tag}' if args.tag else '')
     picture_dir = args.pictures / stem
     pictures = _picture_names(cases, args.picture_maps)
@@ -293,7 +294,6 @@ def run_benchmark(args: argparse.Namespace) -> int:
         target = picture_dir / f'{name}.png'
         if target.is_file():
             links[name] = _relative(target, args.output)
-    commit = _git_commit()
     text = markdown_report(args.suite, results, summary, command, params.to_dict(), links,
                            commit=commit)
     try:
