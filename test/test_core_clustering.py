@@ -207,3 +207,22 @@ def test_peaks_that_see_the_same_space_are_one_room():
     assert len({groups[0], groups[2], groups[3]}) == 3
     off = _clustering._see_each_other(feat, [0, 1], params.replace(vis_merge_threshold=0.0))
     assert off.tolist() == [0, 1]
+
+
+def test_shallow_peak_with_a_view_of_its_own_is_a_room():
+    cells = np.array([[0, 0], [5, 0], [10, 0]])
+    vis = np.zeros((3, 12), dtype=bool)
+    vis[0, :4] = True            # a room
+    vis[1, 4:8] = True           # a corridor: sees only itself
+    vis[2, 1:4] = True           # a corner of the first room: nearly the same view
+    feat = _clustering.CellFeatures(cells=cells, xy=cells * 0.18, pf=np.ones(3),
+                                    superpixel=np.arange(3), visibility=vis)
+    index = np.arange(3).reshape(3, 1)
+    reps = [(0, 0), (1, 0), (2, 0)]
+    params = SegmentationParams()
+    promoted = _clustering._distinct_views(feat, [1, 2], [0], np.array([0, 1, 2]), index,
+                                           reps, params)
+    assert promoted == [1]
+    off = params.replace(vis_split_threshold=1.0)
+    assert _clustering._distinct_views(feat, [1, 2], [0], np.array([0, 1, 2]), index, reps,
+                                       off) == []

@@ -341,6 +341,10 @@ def cluster_persistence(feat: CellFeatures, graph, params) -> np.ndarray:
                        if prev_peak[ch] - t >= params.min_persistence
                        and t <= params.saddle_ratio * prev_peak[ch]
                        and prev_area[ch] >= min_cells]
+                sig += _distinct_views(feat, [ch for ch in children if ch not in sig
+                                              and prev_area[ch] >= min_cells
+                                              and prev_peak[ch] - t >= step],
+                                       sig, children, cell_index, reps, params)
                 if len(sig) < 2:
                     continue
                 groups = _see_each_other(feat, [cell_index[reps[ch]] for ch in sig], params)
@@ -365,6 +369,33 @@ def cluster_persistence(feat: CellFeatures, graph, params) -> np.ndarray:
                 n_seeds += 1
     grown, _ = grow_clusters(graph, seeds)
     return grown
+
+
+def _distinct_views(feat: CellFeatures, weak: list[int], strong: list[int],
+                    children: np.ndarray, cell_index: np.ndarray, reps, params) -> list[int]:
+    """Children too shallow for the PF test that still see a space of their own.
+
+    A narrow corridor's PF peak is barely above its doors' saddles, yet from its highest free
+    voxels one sees along the corridor and not into the rooms (§3.2). A weak child whose D_vis
+    to every other child exceeds ``vis_split_threshold`` counts as significant.
+
+    Returns
+    -------
+    list of int
+        The weak children to promote.
+    """
+    if feat.visibility is None or params.vis_split_threshold >= 1.0 or not weak:
+        return []
+    promoted = []
+    for ch in weak:
+        others = [o for o in children if o != ch]
+        a = feat.visibility[feat.superpixel[np.full(len(others), cell_index[reps[ch]])]]
+        b = feat.visibility[feat.superpixel[[cell_index[reps[o]] for o in others]]]
+        if a[0].sum() == 0:
+            continue
+        if np.all(visibility_distance(a, b) > params.vis_split_threshold):
+            promoted.append(ch)
+    return promoted
 
 
 def _see_each_other(feat: CellFeatures, cells: list[int], params) -> np.ndarray:

@@ -123,6 +123,7 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     'min_persistence': Interval(float, 0.0, None),
     'vis_merge_threshold': Interval(float, 0.0, 1.0),
     'pf_cap': Interval(float, 0.0, None),
+    'vis_split_threshold': Interval(float, 0.0, 1.0),
     # 3.4 back to 3D
     'busy_neighbours': Interval(int, 1, 100),
     'busy_max_distance': Interval(float, 0.0, None, closed_low=False),
@@ -221,6 +222,8 @@ class SegmentationParams:
     """'persistence' only: and when lower peak - saddle exceeds this [m]."""
     vis_merge_threshold: float = 0.25
     """'persistence' only: peaks whose D_vis (Eq. (3)) is below this are one room; 0 = off."""
+    vis_split_threshold: float = 0.8
+    """'persistence' only: a shallow peak whose D_vis to its neighbours exceeds this is a room."""
     pf_cap: float = 1.5
     """'persistence' only: PF above this counts as this (large rooms, clutter) [m]; 0 = off."""
 
