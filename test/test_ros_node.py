@@ -329,14 +329,16 @@ def test_min_interval_spaces_segmentations(session, building):
     assert not refused.successful and 'min_interval_s' in refused.reason
     assert probe.set_parameter('min_interval_s', 6.0).successful
     try:
-        stamps = []
+        published, done = [], []
         for _ in range(2):
             before = min(probe.counts().values())
+            published.append(time.monotonic())
             probe.pub.publish(xyz_cloud(points))
             assert probe.spin_until(lambda b=before: min(probe.counts().values()) > b)
-            stamps.append(time.monotonic())
-        # the second run may start only 6 s after the first started (each run takes ~2 s)
-        assert stamps[1] - stamps[0] > 4.5, stamps
+            done.append(time.monotonic())
+        # The second run may start only 6 s after the first one started, and the first one
+        # started after its cloud was published; this bound holds however slow a run is.
+        assert done[1] - published[0] >= 6.0, (published, done)
     finally:
         assert probe.set_parameter('min_interval_s', 0.0).successful
 
