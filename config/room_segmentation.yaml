@@ -29,6 +29,7 @@ room_segmentation_node:
     w_dom2: 0.1425  # w5 of Eq. (1): busy voxels both ways along dom2.
     mrf_smoothness: 0.6  # Potts smoothness term E(l) of the MRF over the 6-neighbourhood (§3.1).
     hole_closing_radius: 0.18  # Holes in floor/ceiling narrower than ~2x this are closed before Eq. (1) [m]; 0 = paper.
+    hole_fill_area: 4.0  # Floor/ceiling holes enclosed all round and at most this large are filled [m2]; 0 = paper.
     anisotropic: true  # Nearest busy voxel searched in the half-space z' >= z (§3.2); False = isotropic PF.
     use_visibility: true  # Include D_vis of Eq. (3) in the clustering distance.
     visibility_targets: 512  # Number of target stacks the visibility vectors are measured against (see docs).

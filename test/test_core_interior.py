@@ -9,6 +9,7 @@ from room_segmentation.core.interior import (
     busy_below_above,
     close_holes,
     enclosure_evidence,
+    fill_enclosed_holes,
     interior_min_cut,
 )
 
@@ -205,3 +206,18 @@ def test_min_cut_follows_the_data_term_without_smoothness():
     free = rng.random((5, 6, 4)) < 0.8
     interior = interior_min_cut(e, free, 0.0)
     np.testing.assert_array_equal(interior, free & (e > 0.5))
+
+
+def test_fill_enclosed_holes_fills_small_enclosed_holes_only():
+    layer = np.zeros((20, 12), dtype=bool)
+    layer[1:19, 1:11] = True
+    layer[4:7, 4:7] = False          # enclosed 3 x 3 hole: filled
+    layer[10:18, 2:10] = False       # enclosed 8 x 8 hole: too big, stays
+    layer[0:3, 8:11] = False         # notch open to the outside: stays
+    ind = np.repeat(layer[:, :, None], 2, axis=2)
+    out = fill_enclosed_holes(ind, max_cells=9)
+    assert out[4:7, 4:7].all()
+    assert not out[10:18, 2:10].any()
+    assert not out[0:3, 8:11].any()
+    assert (out | ~ind).all()         # nothing that was set is cleared
+    assert fill_enclosed_holes(ind, 0) is ind

@@ -113,8 +113,44 @@ def close_holes(indicator: np.ndarray, iterations: int) -> np.ndarray:
     return indicator | closed
 
 
+def fill_enclosed_holes(indicator: np.ndarray, max_cells: int) -> np.ndarray:
+    """Fill, layer by layer, the holes of an indicator that it encloses completely.
+
+    A stripe of floor the scanner missed far from every tripod is surrounded by floor and by
+    the walls (whose voxels have busy space below them too); the free space outside the
+    building is not enclosed. Holes of at most ``max_cells`` cells are filled, so that an
+    enclosed courtyard stays open.
+
+    Parameters
+    ----------
+    indicator : (nx, ny, nz) bool ndarray
+    max_cells : int
+        Largest hole filled [cells]; 0 returns the input.
+
+    Returns
+    -------
+    (nx, ny, nz) bool ndarray
+    """
+    if max_cells <= 0:
+        return indicator
+    out = indicator.copy()
+    for z in range(indicator.shape[2]):
+        layer = indicator[:, :, z]
+        if not layer.any():
+            continue
+        holes = ndimage.binary_fill_holes(layer) & ~layer
+        if not holes.any():
+            continue
+        lab, n = ndimage.label(holes)
+        size = np.bincount(lab.ravel(), minlength=n + 1)
+        small = size <= max_cells
+        small[0] = False
+        out[:, :, z] |= small[lab]
+    return out
+
+
 def enclosure_evidence(busy: np.ndarray, directions: np.ndarray, weights,
-                       hole_closing: int = 0) -> np.ndarray:
+                       hole_closing: int = 0, hole_fill: int = 0) -> np.ndarray:
     """Evidence E(v) of Eq. (1) that a free voxel is enclosed, i.e. interior.
 
     ``E = w1 1(z-) + w2 1(z+) + w3 1(z) + w4 1(dom1) + w5 1(dom2)``, where 1(z) means busy both
@@ -131,6 +167,9 @@ def enclosure_evidence(busy: np.ndarray, directions: np.ndarray, weights,
     hole_closing : int
         Radius [voxels] of the per-layer closing applied to 1(z-) and 1(z+), see
         :func:`close_holes`; 0 = the paper's indicators exactly.
+    hole_fill : int
+        Largest enclosed hole [cells] filled in 1(z-) and 1(z+), see
+        :func:`fill_enclosed_holes`; 0 = off.
 
     Returns
     -------
@@ -140,8 +179,8 @@ def enclosure_evidence(busy: np.ndarray, directions: np.ndarray, weights,
     """
     w1, w2, w3, w4, w5 = weights
     below, above = busy_below_above(busy)
-    below = close_holes(below, hole_closing)
-    above = close_holes(above, hole_closing)
+    below = fill_enclosed_holes(close_holes(below, hole_closing), hole_fill)
+    above = fill_enclosed_holes(close_holes(above, hole_closing), hole_fill)
     evidence = (w1 * below + w2 * above + w3 * (below & above)).astype(np.float32)
     for w, d in ((w4, directions[0]), (w5, directions[1])):
         both = busy_along(busy, d) & busy_along(busy, -np.asarray(d))

@@ -102,6 +102,7 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     'w_dom2': Interval(float, 0.0, None),
     'mrf_smoothness': Interval(float, 0.0, None),
     'hole_closing_radius': Interval(float, 0.0, 10.0),
+    'hole_fill_area': Interval(float, 0.0, None),
     # 3.2 potential field and visibility
     'anisotropic': Boolean(),
     'use_visibility': Boolean(),
@@ -182,6 +183,8 @@ class SegmentationParams:
     """Potts smoothness term E(l) of the MRF over the 6-neighbourhood (§3.1)."""
     hole_closing_radius: float = 0.18
     """Holes in floor/ceiling narrower than ~2x this are closed before Eq. (1) [m]; 0 = paper."""
+    hole_fill_area: float = 4.0
+    """Floor/ceiling holes enclosed all round and at most this large are filled [m2]; 0 = paper."""
 
     # --- §3.2 anisotropic potential field and visibility ------------------------------------
     anisotropic: bool = True

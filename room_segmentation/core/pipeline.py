@@ -117,7 +117,8 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
         evidence = interior.enclosure_evidence(
             busy, dom, (params.w_below, params.w_above, params.w_both_z, params.w_dom1,
                         params.w_dom2),
-            hole_closing=int(round(params.hole_closing_radius / s)))
+            hole_closing=int(round(params.hole_closing_radius / s)),
+            hole_fill=int(params.hole_fill_area / s ** 2))
         interior_mask = interior.interior_min_cut(evidence, ~busy, params.mrf_smoothness)
         del evidence
         if not interior_mask.any():
