@@ -91,13 +91,15 @@ def test_benchmark_bad_arguments(tmp_path):
 
 @pytest.mark.slow
 def test_benchmark_writes_tables_and_pictures(tmp_path):
-    r = _cli('benchmark', 'synthetic', '--maps', 'synthetic_04', '--points', '120000',
-             '--output', tmp_path / 'bench', '--pictures', tmp_path / 'img', '-q')
+    r = _cli('benchmark', 'synthetic', '--maps', 'synthetic_04,synthetic_01', '--points',
+             '120000', '--jobs', '2', '--output', tmp_path / 'bench', '--pictures',
+             tmp_path / 'img', '-q')
     assert r.returncode == 0, r.stderr
     text = (tmp_path / 'bench' / 'synthetic.md').read_text()
     assert '| synthetic_04' in text or '[synthetic_04]' in text
     assert 'room_error_rate_pooled' in text
     data = json.loads((tmp_path / 'bench' / 'synthetic.json').read_text())
+    assert [r['name'] for r in data['results']] == ['synthetic_04', 'synthetic_01']
     result = data['results'][0]
     assert result['metrics']['n_gt_rooms'] == 4 and result['n_points'] > 100_000
     assert result['seconds'] > 0 and result['peak_rss_bytes'] > 0

@@ -140,34 +140,54 @@ def synthetic_tags(kwargs: dict, index: int) -> tuple[str, ...]:
     return tuple(tags)
 
 
-def _synthetic_case(index: int, kwargs: dict, n_points: int) -> Case:
-    def load() -> Scan:
+@dataclass(frozen=True)
+class SyntheticLoader:
+    """Builds synthetic case ``index`` (a picklable callable, so cases run in worker processes)."""
+
+    index: int
+    kwargs: dict
+    n_points: int
+
+    def __call__(self) -> Scan:
         from ..simulation import office_building, simulate
 
-        layout = office_building(seed=index, **kwargs)
-        scan = simulate(layout, seed=index, n_points=n_points,
-                        missing_scanners=MISSING_SCANNERS.get(index, 0.0))
+        layout = office_building(seed=self.index, **self.kwargs)
+        scan = simulate(layout, seed=self.index, n_points=self.n_points,
+                        missing_scanners=MISSING_SCANNERS.get(self.index, 0.0))
         raster, origin = scan.gt_raster(0.05)
         return Scan(scan.points, scan.gt_labels, raster, origin, 0.05)
 
-    return Case(f'synthetic_{index:02d}', 'synthetic', load, synthetic_tags(kwargs, index))
+
+def _synthetic_case(index: int, kwargs: dict, n_points: int) -> Case:
+    return Case(f'synthetic_{index:02d}', 'synthetic', SyntheticLoader(index, kwargs, n_points),
+                synthetic_tags(kwargs, index))
 
 
 # ------------------------------------------------------------------------------------------
 # maps
 # ------------------------------------------------------------------------------------------
-def _map_case(name: str, suite: str, map_path: Path, gt_path: Path, fmt: str,
-              tags: tuple[str, ...], seed: int) -> Case:
-    def load() -> Scan:
+@dataclass(frozen=True)
+class MapLoader:
+    """Extrudes and scans one map (a picklable callable)."""
+
+    map_path: Path
+    gt_path: Path
+    fmt: str
+    seed: int
+
+    def __call__(self) -> Scan:
         from ..simulation.maps import extrude_map
 
-        for p in (map_path, gt_path):
+        for p in (self.map_path, self.gt_path):
             if not p.is_file():
                 raise FileNotFoundError(f'missing data file {p} (set --data)')
-        s = extrude_map(map_path, gt_path, fmt, seed=seed)
+        s = extrude_map(self.map_path, self.gt_path, self.fmt, seed=self.seed)
         return Scan(s.points, s.gt_labels, s.gt_raster, s.origin, s.resolution)
 
-    return Case(name, suite, load, tags)
+
+def _map_case(name: str, suite: str, map_path: Path, gt_path: Path, fmt: str,
+              tags: tuple[str, ...], seed: int) -> Case:
+    return Case(name, suite, MapLoader(map_path, gt_path, fmt, seed), tags)
 
 
 def build_suite(name: str, data: str | Path | None = None, n_points: int = 300_000) -> list[Case]:
