@@ -99,8 +99,8 @@ def test_benchmark_writes_tables_and_pictures(tmp_path):
     assert '| synthetic_04' in text or '[synthetic_04]' in text
     assert 'room_error_rate_pooled' in text
     data = json.loads((tmp_path / 'bench' / 'synthetic.json').read_text())
-    assert [r['name'] for r in data['results']] == ['synthetic_04', 'synthetic_01']
-    result = data['results'][0]
+    assert [r['name'] for r in data['results']] == ['synthetic_01', 'synthetic_04']
+    result = data['results'][1]
     assert result['metrics']['n_gt_rooms'] == 4 and result['n_points'] > 100_000
     assert result['seconds'] > 0 and result['peak_rss_bytes'] > 0
     png = tmp_path / 'img' / 'synthetic' / 'synthetic_04.png'
