@@ -31,15 +31,15 @@ def main(folder: str = 'docs/benchmark') -> int:
             f'{_f(s.get("room_error_rate_pooled"))} | {_f(s.get("precision_micro"))} | '
             f'{_f(s.get("recall_micro"))} | {_f(s.get("iou_mean_gt"))} | '
             f'{_f(s.get("ari"), 3)} | {_f(s.get("seconds_median"))} | '
-            f'{_f(s.get("peak_rss_mib_max"), 0)} | '
+            f'{_f(s.get("peak_rss_mib_max"), 0)} | {data.get("commit", "-")} | '
             f'[{path.stem}]({Path(folder).name}/{path.stem}.md) |')
     if not rows:
         print(f'no benchmark results in {folder}', file=sys.stderr)
         return 1
     print('| suite | variant | maps | rooms found / true | room errors | room error rate % | '
           'precision micro | recall micro | IoU mean gt | ARI | median s | max peak MiB | '
-          'details |')
-    print('|' + '---|' * 13)
+          'commit | details |')
+    print('|' + '---|' * 14)
     print('\n'.join(rows))
     return 0
 
