@@ -49,6 +49,15 @@ def estimate_normals(points: np.ndarray, radius: float, max_nn: int,
     return normals
 
 
+def _dots(vectors: np.ndarray, axes: np.ndarray) -> np.ndarray:
+    """``vectors @ axes.T`` for (M, 3) x (K, 3), as three fused multiply-adds.
+
+    A tall-skinny BLAS call is slow with some OpenBLAS core types; this is not.
+    """
+    return (vectors[:, 0:1] * axes[:, 0] + vectors[:, 1:2] * axes[:, 1]
+            + vectors[:, 2:3] * axes[:, 2])
+
+
 def spherical_axis_kmeans(normals: np.ndarray, k: int, rng: np.random.Generator,
                           iterations: int = 30) -> tuple[np.ndarray, np.ndarray]:
     """K-means on the sphere with antipodal symmetry (axes, not vectors).
@@ -75,23 +84,30 @@ def spherical_axis_kmeans(normals: np.ndarray, k: int, rng: np.random.Generator,
     # k-means++ seeding with the axis dissimilarity 1 - |cos|
     centres = [normals[rng.integers(len(normals))]]
     for _ in range(1, k):
-        sim = np.abs(normals @ np.asarray(centres).T).max(axis=1)
+        sim = np.abs(_dots(normals, np.asarray(centres))).max(axis=1)
         weight = np.clip(1.0 - sim, 0.0, None) ** 2
         if weight.sum() <= 0:
             break
         centres.append(normals[rng.choice(len(normals), p=weight / weight.sum())])
     centres = np.asarray(centres)
+    k = len(centres)
     assign = np.zeros(len(normals), dtype=np.int64)
+    # the six distinct entries of n n^T, summed per cluster with bincount
+    rows, cols = np.triu_indices(3)
+    outer = normals[:, rows] * normals[:, cols]
     for it in range(iterations):
-        new_assign = np.abs(normals @ centres.T).argmax(axis=1)
+        new_assign = np.abs(_dots(normals, centres)).argmax(axis=1)
         if it > 0 and np.array_equal(new_assign, assign):
             break
         assign = new_assign
-        for c in range(len(centres)):
-            members = normals[assign == c]
-            if len(members):
-                _, vecs = np.linalg.eigh(members.T @ members)
-                centres[c] = vecs[:, -1]
+        sums = np.stack([np.bincount(assign, weights=outer[:, e], minlength=k)
+                         for e in range(len(rows))], axis=1)
+        scatter = np.zeros((k, 3, 3))
+        scatter[:, rows, cols] = sums
+        scatter[:, cols, rows] = sums
+        counts = np.bincount(assign, minlength=k)
+        _, vecs = np.linalg.eigh(scatter)
+        centres = np.where(counts[:, None] > 0, vecs[:, :, -1], centres)
     counts = np.bincount(assign, minlength=len(centres))
     order = np.argsort(-counts, kind='stable')
     order = order[counts[order] > 0]

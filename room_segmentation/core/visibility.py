@@ -149,25 +149,25 @@ def visibility_vectors(busy: np.ndarray, origin: np.ndarray, voxel_size: float,
     n_samples = np.maximum(np.ceil(length * 2.0).astype(np.int64) - 1, 0)
     order = np.argsort(n_samples, kind='stable')
     pi, ti, seg, n_samples = pi[order], ti[order], seg[order], n_samples[order]
+    src32 = src.astype(np.float32)
+    seg32 = seg.astype(np.float32)
+    index_dtype = np.int32 if busy.size < 2**31 else np.int64
     start = 0
     while start < len(pi):
         # pairs are sorted by length: the chunk's last pair is its longest
         cost = np.arange(1, len(pi) - start + 1) * np.maximum(n_samples[start:], 1)
         stop = start + max(1, int(np.searchsorted(cost, chunk_samples, side='right')))
         sl = slice(start, stop)
-        m = int(n_samples[stop - 1])
-        if m == 0:
-            vis[pi[sl], ti[sl]] = True
-        else:
-            steps = np.arange(1, m + 1, dtype=np.float64)[None, :]
-            t = steps / (n_samples[sl, None] + 1.0)
-            valid = steps <= n_samples[sl, None]
-            p = src[pi[sl], None, :] + t[:, :, None] * seg[sl, None, :]
-            ijk = np.floor(p).astype(np.int64)
-            np.clip(ijk, 0, shape - 1, out=ijk)
-            lin = (ijk[..., 0] * shape[1] + ijk[..., 1]) * shape[2] + ijk[..., 2]
-            blocked = (flat[lin] & valid).any(axis=1)
-            vis[pi[sl], ti[sl]] = ~blocked
+        m = max(int(n_samples[stop - 1]), 1)
+        n = n_samples[sl, None].astype(np.float32)
+        # samples past a pair's own count repeat its last sample, so no validity mask is needed
+        t = np.minimum(np.arange(1, m + 1, dtype=np.float32)[None, :], n) / (n + 1.0)
+        lin = np.zeros(t.shape, dtype=index_dtype)
+        for axis in range(3):
+            coord = src32[pi[sl], axis, None] + t * seg32[sl, axis, None]
+            idx = np.clip(coord.astype(index_dtype), 0, shape[axis] - 1)
+            lin = lin * shape[axis] + idx if axis else idx
+        vis[pi[sl], ti[sl]] = ~flat[lin].any(axis=1)
         start = stop
     return vis
 
