@@ -116,3 +116,22 @@ def test_real_rose2_map_keeps_its_rooms():
     assert scan.n_rooms == 10
     assert len(np.unique(scan.gt_labels[scan.gt_labels >= 0])) == 10
     assert 1e5 < len(scan.points) < 2e6
+
+
+def test_doorway_lintels_span_narrow_gaps_only():
+    from room_segmentation.simulation.maps import doorway_lintels
+
+    walls = np.zeros((100, 60), dtype=bool)
+    walls[:, 30:34] = True
+    walls[20:38, 30:34] = False          # a 0.9 m door
+    walls[60:90, 30:34] = False          # a 1.5 m opening: no lintel
+    lintel = doorway_lintels(walls, 1.2)
+    assert lintel[20:38, 30:34].all()
+    assert not lintel[60:90].any()
+    assert not (lintel & walls).any()
+    # a door in a diagonal wall
+    diagonal = np.eye(80, dtype=bool) | np.eye(80, k=1, dtype=bool)
+    diagonal[30:45] = False
+    lintel = doorway_lintels(diagonal, 1.2)
+    assert lintel[30:45].any() and not lintel[:30].any() and not lintel[45:].any()
+    assert not doorway_lintels(walls, 0.0).any()

@@ -52,6 +52,12 @@ class ExtrusionParams:
         Unknown pixels inside a ground-truth room (floor the 2D laser did not see behind
         clutter, which a 3D scanner would see) get floor and ceiling too; no wall is added, so
         room boundaries still come from the map only.
+    lintel_gap : float [m]
+        Gaps narrower than this between wall pixels are doorways: a 2D map shows them as free
+        space, but a building has a wall above every door. They get a lintel from
+        ``lintel_height`` up to the ceiling. 0 = no lintels (full-height openings).
+    lintel_height : float [m]
+        Underside of the lintels (the door height).
     points_per_m2 : float [1/m2]
         Scan density: points per square metre of free floor.
     area_per_scanner : float [m2]
@@ -67,6 +73,8 @@ class ExtrusionParams:
     main_structure_fraction: float = 0.1
     wall_band: float = 0.3
     floor_under_unknown_rooms: bool = True
+    lintel_gap: float = 1.2
+    lintel_height: float = 2.1
     points_per_m2: float = 1200.0
     area_per_scanner: float = 40.0
     length_per_scanner: float = 12.0
@@ -269,6 +277,60 @@ def rectangles(mask: np.ndarray) -> np.ndarray:
     return np.asarray(out, dtype=np.int64).reshape(-1, 4)
 
 
+def _run_to_wall(walls: np.ndarray) -> np.ndarray:
+    """Cells [px] from each cell to the nearest wall cell before it along axis 0 (inf: none)."""
+    n = walls.shape[0]
+    idx = np.where(walls, np.arange(n)[:, None], -1)
+    last = np.maximum.accumulate(idx, axis=0)
+    dist = np.arange(n)[:, None] - last
+    return np.where(last >= 0, dist, np.inf)
+
+
+def doorway_lintels(walls: np.ndarray, gap: float) -> np.ndarray:
+    """Cells of the openings narrower than ``gap`` [m] between wall cells: the doorways.
+
+    A cell lies in a doorway when, along a row, a column or a diagonal, walls stand on both
+    sides of it less than ``gap`` apart.
+
+    Parameters
+    ----------
+    walls : (nx, ny) bool
+    gap : float [m]
+        0 returns no cells.
+
+    Returns
+    -------
+    (nx, ny) bool
+    """
+    limit = gap / RESOLUTION
+    out = np.zeros_like(walls)
+    if limit <= 0 or not walls.any():
+        return out
+    nx, ny = walls.shape
+    for view in ('rows', 'cols', 'diag', 'anti'):
+        if view == 'rows':
+            w = walls
+        elif view == 'cols':
+            w = walls.T
+        else:
+            # shear so that a diagonal line (i + t, j +- t) becomes a column k of w[t, k]
+            w = np.zeros((nx, nx + ny), dtype=bool)
+            i, j = np.nonzero(walls)
+            w[i, (i - j + ny - 1) if view == 'diag' else (i + j)] = True
+        before = _run_to_wall(w)
+        after = _run_to_wall(w[::-1])[::-1]
+        step = np.sqrt(2.0) if view in ('diag', 'anti') else 1.0
+        door = (~w) & ((before + after) * step <= limit)
+        if view == 'rows':
+            out |= door
+        elif view == 'cols':
+            out |= door.T
+        else:
+            i, j = np.mgrid[0:nx, 0:ny]
+            out |= door[i, (i - j + ny - 1) if view == 'diag' else (i + j)]
+    return out
+
+
 def extrusion_mesh(free: np.ndarray, walls: np.ndarray, furniture: np.ndarray,
                    params: ExtrusionParams = ExtrusionParams(),
                    extra_floor: np.ndarray | None = None) -> TriangleMesh:
@@ -279,10 +341,12 @@ def extrusion_mesh(free: np.ndarray, walls: np.ndarray, furniture: np.ndarray,
     mb = MeshBuilder()
     r = RESOLUTION
     h = params.ceiling_height
-    for mask, height in ((walls, h), (furniture, params.furniture_height)):
+    lintels = doorway_lintels(walls, params.lintel_gap)
+    for mask, z0, z1 in ((walls, 0.0, h), (furniture, 0.0, params.furniture_height),
+                         (lintels, params.lintel_height, h)):
         for i0, j0, i1, j1 in rectangles(mask):
             mb.add_box(((i0 + i1) * r / 2, (j0 + j1) * r / 2), ((i1 - i0) * r, (j1 - j0) * r,
-                       height), 0.0, 0.0, -1)
+                       z1 - z0), z0, 0.0, -1)
     floor = free | furniture
     if extra_floor is not None:
         floor = floor | (extra_floor & ~walls)
