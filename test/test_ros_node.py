@@ -294,9 +294,11 @@ def test_newest_cloud_wins_and_services_answer_during_a_run(session, building):
     assert probe.spin_until(full_cloud_done)
     probe.spin_until(lambda: False, timeout=2.0)  # nothing else may come
     widths = [m.width for m in probe.received['cloud'][before:]]
-    # The newest cloud wins: the second one either waits and is replaced by the third while
-    # the first runs, or (when all three arrive before the worker wakes) only the third runs.
-    assert widths in ([len(subsets[0]), len(points)], [len(points)]), widths
+    # The newest cloud wins: whichever cloud the worker took first, every cloud that arrived
+    # while it ran is replaced by the next, so there are at most two runs, the last on the
+    # newest cloud, and no queue (three back-to-back clouds never give three runs).
+    assert widths in ([len(subsets[0]), len(points)], [len(subsets[1]), len(points)],
+                      [len(points)]), widths
     assert len(latencies) >= 3 and max(latencies) < 1.0, latencies
     _, room_ids, _ = read_labelled_cloud(probe.received['cloud'][-1])
     np.testing.assert_array_equal(room_ids, seg.labels)
