@@ -91,7 +91,7 @@ def test_a_target_is_seen_through_the_open_door_at_its_height():
         [7, 1, 6],     # same room: visible
         [12, 5, 2],    # just through the door, lower: visible
     ])
-    vis = visibility_vectors(busy, np.zeros(3), 0.18, sources, targets, max_range=20.0)
+    vis = visibility_vectors(busy, 0.18, sources, targets, max_range=20.0)
     assert vis.shape == (1, 5) and vis.dtype == bool
     np.testing.assert_array_equal(vis[0], [True, False, False, True, True])
 
@@ -101,8 +101,8 @@ def test_visibility_is_blocked_by_a_closed_door_and_symmetric():
     closed = busy.copy()
     closed[10, :, :] = True
     vox = np.array([[3, 5, 3], [17, 5, 3], [8, 8, 2], [13, 3, 4]])
-    open_vis = visibility_vectors(busy, np.zeros(3), 0.18, vox, vox, 20.0)
-    closed_vis = visibility_vectors(closed, np.zeros(3), 0.18, vox, vox, 20.0)
+    open_vis = visibility_vectors(busy, 0.18, vox, vox, 20.0)
+    closed_vis = visibility_vectors(closed, 0.18, vox, vox, 20.0)
     np.testing.assert_array_equal(open_vis, open_vis.T)
     assert open_vis[0, 1]
     room = np.array([0, 1, 0, 1])
@@ -113,8 +113,8 @@ def test_targets_out_of_range_are_not_visible():
     busy = door_scene()
     s = 0.18
     src, tgt = np.array([[3, 5, 3]]), np.array([[17, 5, 3]])      # 14 voxels apart
-    assert visibility_vectors(busy, np.zeros(3), s, src, tgt, 14 * s + 1e-9)[0, 0]
-    assert not visibility_vectors(busy, np.zeros(3), s, src, tgt, 13.9 * s)[0, 0]
+    assert visibility_vectors(busy, s, src, tgt, 14 * s + 1e-9)[0, 0]
+    assert not visibility_vectors(busy, s, src, tgt, 13.9 * s)[0, 0]
 
 
 def test_visibility_matches_a_fine_brute_force_march():
@@ -122,7 +122,7 @@ def test_visibility_matches_a_fine_brute_force_march():
     busy = rng.random((9, 8, 5)) < 0.12
     free = np.argwhere(~busy)
     pick = free[rng.choice(len(free), 25, replace=False)]
-    vis = visibility_vectors(busy, np.zeros(3), 0.2, pick, pick, 100.0, chunk_samples=500)
+    vis = visibility_vectors(busy, 0.2, pick, pick, 100.0, chunk_samples=500)
     for a in range(len(pick)):
         for b in range(len(pick)):
             p, q = pick[a] + 0.5, pick[b] + 0.5

@@ -182,7 +182,7 @@ def _superpixel_visibility(busy, grid, cells, top_z, superpixel, cell_pf, params
     rep_vox = np.column_stack([cells[rep], top_z[rep]])
     rep_xy = grid.cell_centres_xy(cells[rep])
     targets = visibility.farthest_point_targets(rep_xy, params.visibility_targets, rng)
-    vis = visibility.visibility_vectors(busy, grid.origin, grid.voxel_size, rep_vox,
+    vis = visibility.visibility_vectors(busy, grid.voxel_size, rep_vox,
                                         rep_vox[targets], params.visibility_range)
     assert vis.shape == (n_sp, len(targets))
     return vis

@@ -108,7 +108,7 @@ def farthest_point_targets(xy: np.ndarray, count: int, rng: np.random.Generator)
     return chosen
 
 
-def visibility_vectors(busy: np.ndarray, origin: np.ndarray, voxel_size: float,
+def visibility_vectors(busy: np.ndarray, voxel_size: float,
                        sources: np.ndarray, targets: np.ndarray, max_range: float,
                        chunk_samples: int = 4_000_000) -> np.ndarray:
     """V_i(p) of Eq. (3): whether target i is visible from source p.
@@ -119,8 +119,6 @@ def visibility_vectors(busy: np.ndarray, origin: np.ndarray, voxel_size: float,
     Parameters
     ----------
     busy : (nx, ny, nz) bool ndarray
-    origin : (3,) float ndarray [m]
-        Grid origin (unused by the index arithmetic; kept for clarity of units).
     voxel_size : float [m]
     sources : (S, 3) int ndarray
         Voxel indices of the sources.
@@ -132,7 +130,6 @@ def visibility_vectors(busy: np.ndarray, origin: np.ndarray, voxel_size: float,
     -------
     (S, T) bool ndarray
     """
-    del origin
     shape = np.asarray(busy.shape)
     flat = busy.ravel()
     src = sources.astype(np.float64) + 0.5
