@@ -48,6 +48,8 @@ room_segmentation_node:
     saddle_ratio: 0.75  # 'persistence' only: two PF peaks are separate rooms when saddle < ratio * lower peak.
     min_persistence: 0.25  # 'persistence' only: and when lower peak - saddle exceeds this [m].
     vis_merge_threshold: 0.25  # 'persistence' only: peaks whose D_vis (Eq. (3)) is below this are one room; 0 = off.
+    sight_test: true  # 'persistence' only: peaks whose most open cells see each other under the ceiling are one space (see sight_peak_ratio), and a shallow peak in sight of another is no room.
+    sight_peak_ratio: 0.8  # 'persistence' only: two peaks in sight are one room when lower / higher >= this.
     vis_split_threshold: 0.8  # 'persistence' only: a shallow peak whose D_vis to its neighbours exceeds this is a room.
     pf_cap: 1.5  # 'persistence' only: PF above this counts as this (large rooms, clutter) [m]; 0 = off.
     busy_neighbours: 10  # Each busy voxel takes the majority label of this many nearest labelled free voxels.

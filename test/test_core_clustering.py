@@ -43,6 +43,19 @@ def test_histogram_peaks_constant_sample_has_one_peak():
     np.testing.assert_allclose(peaks, [0.7], atol=1.0 / 16)
 
 
+def two_squares(n: int, gap: int) -> tuple[np.ndarray, int]:
+    """Free cells (2n + 3, n + 2) of two n x n squares joined through a wall by a gap.
+
+    Returns the mask and the first cell of the gap along y (the gap is at x = n + 1).
+    """
+    free = np.zeros((2 * n + 3, n + 2), dtype=bool)
+    free[1:n + 1, 1:n + 1] = True
+    free[n + 2:2 * n + 2, 1:n + 1] = True
+    lo = (n + 2 - gap) // 2
+    free[n + 1, lo:lo + gap] = True
+    return free, lo
+
+
 def two_room_features(n=20, door=5, visibility=False):
     """Cells of two n x n rooms side by side, joined through the dividing wall by a door.
 
@@ -54,11 +67,7 @@ def two_room_features(n=20, door=5, visibility=False):
     room : (C,) int ndarray
         0 left room, 1 right room, -1 the door cells.
     """
-    free = np.zeros((2 * n + 3, n + 2), dtype=bool)
-    free[1:n + 1, 1:n + 1] = True
-    free[n + 2:2 * n + 2, 1:n + 1] = True
-    lo = (n + 2 - door) // 2
-    free[n + 1, lo:lo + door] = True
+    free, _ = two_squares(n, door)
     pf = ndimage.distance_transform_edt(free, sampling=S)
     cells = np.argwhere(free)
     room = np.where(cells[:, 0] <= n, 0, 1)
@@ -202,10 +211,11 @@ def test_peaks_that_see_the_same_space_are_one_room():
     feat = _clustering.CellFeatures(cells=cells, xy=cells * 0.18, pf=np.ones(4),
                                    superpixel=np.arange(4), visibility=vis)
     params = SegmentationParams()
-    groups = _clustering._see_each_other(feat, [0, 1, 2, 3], params)
+    units = [(-1, k, k, k, 0) for k in range(4)]     # (seed, child, vis cell, sight cell, z)
+    groups = _clustering._see_each_other(feat, units, params)
     assert groups[0] == groups[1]
     assert len({groups[0], groups[2], groups[3]}) == 3
-    off = _clustering._see_each_other(feat, [0, 1], params.replace(vis_merge_threshold=0.0))
+    off = _clustering._see_each_other(feat, units[:2], params.replace(vis_merge_threshold=0.0))
     assert off.tolist() == [0, 1]
 
 
@@ -226,3 +236,72 @@ def test_shallow_peak_with_a_view_of_its_own_is_a_room():
     off = params.replace(vis_split_threshold=1.0)
     assert _clustering._distinct_views(feat, [1, 2], [0], np.array([0, 1, 2]), index, reps,
                                        off) == []
+
+
+def narrowed_space_features(lintel: bool, n=16, gap=5, nz=12):
+    """Two n x n halves of one space, joined through a full-height partition by a gap.
+
+    A 3D busy grid with floor, ceiling and walls; the gap in the partition is free up to the
+    ceiling, or, with ``lintel``, has a wall above 2/3 of the height (a doorway).
+
+    Returns
+    -------
+    feat : CellFeatures
+    half : (C,) int ndarray
+        0 left half, 1 right half, -1 the gap cells.
+    """
+    free2d, lo = two_squares(n, gap)
+    busy = np.ones(free2d.shape + (nz,), dtype=bool)
+    busy[free2d, 1:nz - 1] = False
+    if lintel:
+        busy[n + 1, lo:lo + gap, 2 * nz // 3:] = True
+    pf = ndimage.distance_transform_edt(free2d, sampling=S)
+    cells = np.argwhere(free2d)
+    top_z = np.full(len(cells), nz - 2)
+    if lintel:
+        top_z[cells[:, 0] == n + 1] = 2 * nz // 3 - 1
+    half = np.where(cells[:, 0] <= n, 0, 1)
+    half[cells[:, 0] == n + 1] = -1
+    feat = CellFeatures(cells=cells, xy=(cells + 0.5) * S, pf=pf[free2d],
+                        superpixel=np.arange(len(cells)), visibility=None, top_z=top_z,
+                        busy=busy)
+    return feat, half
+
+
+def test_persistence_halves_in_plain_sight_are_one_room():
+    feat, _ = narrowed_space_features(lintel=False)
+    labels = cluster_cells(feat, SegmentationParams())
+    np.testing.assert_array_equal(labels, 0)
+
+
+def test_persistence_a_lintel_makes_the_gap_a_doorway():
+    feat, half = narrowed_space_features(lintel=True)
+    assert_split_at_the_door(cluster_cells(feat, SegmentationParams()), half)
+
+
+def test_persistence_without_sight_test_the_narrowing_splits():
+    feat, half = narrowed_space_features(lintel=False)
+    labels = cluster_cells(feat, SegmentationParams(sight_test=False))
+    assert_split_at_the_door(labels, half)
+
+
+def test_persistence_a_wider_space_in_sight_stays_a_room():
+    # a 1.8 m wide corridor opening through a 0.9 m gap onto a 5.4 m wide room, no lintel
+    nz, gap = 12, 5
+    free2d = np.zeros((44, 32), dtype=bool)
+    free2d[1:13, 11:21] = True                 # the corridor end, 12 x 10 cells
+    free2d[14:44 - 1, 1:31] = True             # the room, 29 x 30 cells
+    free2d[13, 16 - gap // 2:16 - gap // 2 + gap] = True
+    busy = np.ones(free2d.shape + (nz,), dtype=bool)
+    busy[free2d, 1:nz - 1] = False
+    cells = np.argwhere(free2d)
+    pf = ndimage.distance_transform_edt(free2d, sampling=S)[free2d]
+    feat = CellFeatures(cells=cells, xy=(cells + 0.5) * S, pf=pf,
+                        superpixel=np.arange(len(cells)), visibility=None,
+                        top_z=np.full(len(cells), nz - 2), busy=busy)
+    half = np.where(cells[:, 0] < 13, 0, 1)
+    half[cells[:, 0] == 13] = -1
+    assert_split_at_the_door(cluster_cells(feat, SegmentationParams()), half)
+    # with peaks counted alike whatever their width, plain sight joins them
+    joined = cluster_cells(feat, SegmentationParams(sight_peak_ratio=0.0))
+    np.testing.assert_array_equal(joined, 0)

@@ -13,6 +13,7 @@ from room_segmentation.simulation.maps import (
     read_ground_truth,
     read_occupancy,
     rectangles,
+    room_boundary_band,
 )
 
 DATA = Path(__file__).resolve().parents[2] / 'shared' / 'data'
@@ -96,6 +97,24 @@ def test_furniture_blobs_and_rectangles():
     assert np.array_equal(cover, occ) and len(rects) == 2
 
 
+def test_dotted_walls_on_room_boundaries_stay_walls():
+    # two rooms side by side (x < 50 | x >= 52, 1 px unlabelled line between), a table hole
+    gt = np.full((102, 60), -1, dtype=np.int32)
+    gt[1:50, 1:59] = 0
+    gt[52:101, 1:59] = 1
+    gt[20:26, 20:30] = -1                               # a table left out by the annotator
+    occ = np.zeros(gt.shape, bool)
+    occ[50:52, 5:55:6] = True                           # a dotted wall between the rooms
+    occ[20:26, 20:30] = True                            # the table
+    band = room_boundary_band(gt, 0.2)
+    assert band[50, 30] and band[0, 30] and not band[23, 25] and not band[25, 40]
+    walls, furniture = classify_occupied(occ, gt=gt)
+    assert walls[50:52, 5:55:6].all() and not walls[20:26, 20:30].any()
+    assert furniture[20:26, 20:30].all()
+    without, _ = classify_occupied(occ)                 # blob rules alone: all furniture
+    assert not without.any()
+
+
 def test_bad_inputs_are_clear_errors(tmp_path):
     map_png, gt_png, _ = _two_room_images(tmp_path)
     with pytest.raises(ValueError, match='map format'):
@@ -133,5 +152,23 @@ def test_doorway_lintels_span_narrow_gaps_only():
     diagonal = np.eye(80, dtype=bool) | np.eye(80, k=1, dtype=bool)
     diagonal[30:45] = False
     lintel = doorway_lintels(diagonal, 1.2)
-    assert lintel[30:45].any() and not lintel[:30].any() and not lintel[45:].any()
+    # (the lintel may overhang the jambs by its 0.1 m widening)
+    assert lintel[30:45].any() and not lintel[:28].any() and not lintel[47:].any()
     assert not doorway_lintels(walls, 0.0).any()
+
+
+@pytest.mark.parametrize('width, expected', [(0.9, True), (1.5, False)])
+def test_doorway_lintels_in_a_wall_at_30_degrees(width, expected):
+    from room_segmentation.simulation.maps import doorway_lintels
+
+    i, j = np.mgrid[0:200, 0:200]
+    along = (i - 100) * np.cos(np.radians(30)) + (j - 100) * np.sin(np.radians(30))
+    across = -(i - 100) * np.sin(np.radians(30)) + (j - 100) * np.cos(np.radians(30))
+    walls = (np.abs(across) <= 1.5) & (np.abs(along) > width / RESOLUTION / 2)
+    door = (np.abs(across) <= 1.5) & ~walls
+    lintel = doorway_lintels(walls, 1.2)
+    if expected:
+        assert lintel[door].mean() > 0.9 and lintel[door & (np.abs(across) <= 0.5)].all()
+        assert not lintel[np.abs(across) > 4].any()     # nothing spills into the rooms
+    else:
+        assert not lintel.any()

@@ -18,6 +18,7 @@ distance lives on a sparse neighbourhood graph.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import partial
 
 import numpy as np
 from scipy import ndimage
@@ -25,7 +26,7 @@ from scipy.sparse import csgraph
 from scipy.spatial import cKDTree
 
 from .cells import neighbour_pairs, symmetric_graph
-from .visibility import visibility_distance
+from .visibility import visibility_distance, visibility_vectors
 
 
 @dataclass
@@ -44,6 +45,11 @@ class CellFeatures:
         Superpixel of each cell (index into ``visibility``).
     visibility : (S, T) bool or None
         Visibility vector per superpixel; None disables D_vis.
+    top_z : (C,) int64 or None
+        z index of each cell's top free voxel (§3.2); with ``busy``, enables the
+        line-of-sight test between candidate rooms.
+    busy : (nx, ny, nz) bool or None
+        Busy voxels the sight lines are tested against.
     """
 
     cells: np.ndarray
@@ -51,6 +57,8 @@ class CellFeatures:
     pf: np.ndarray
     superpixel: np.ndarray
     visibility: np.ndarray | None
+    top_z: np.ndarray | None = None
+    busy: np.ndarray | None = None
 
 
 def pair_distance(feat: CellFeatures, a: np.ndarray, b: np.ndarray, params) -> np.ndarray:
@@ -281,7 +289,8 @@ def cluster_paper(feat: CellFeatures, graph, params) -> np.ndarray:
     return grown
 
 
-def cluster_persistence(feat: CellFeatures, graph, params) -> np.ndarray:
+def cluster_persistence(feat: CellFeatures, graph, params,
+                        raw_pf: np.ndarray | None = None) -> np.ndarray:
     """Rooms as the significant maxima of the PF map (merge tree of its upper level sets).
 
     The cells with PF >= t form connected components; lowering t from the maximum, components
@@ -289,11 +298,15 @@ def cluster_persistence(feat: CellFeatures, graph, params) -> np.ndarray:
     *significant* when its peak exceeds the saddle by ``min_persistence`` and the saddle is
     below ``saddle_ratio`` times its peak, and it covers at least min_room_area / 4 at that
     level. Significant children whose peaks see the same space (D_vis of Eq. (3) between their
-    top free voxels below ``vis_merge_threshold``) are one room narrowed by furniture, not two
-    rooms behind a door: a lintel or a wall above a doorway hides one side's ceiling from the
-    other (§3.2). When two or more such groups remain, each becomes a room seed (the cells it
-    had just above the saddle). A component that never took part in a split is a seed as a
-    whole. Seeds then grow along Eq. (2) paths.
+    top free voxels below ``vis_merge_threshold``), or whose most open cells (the maxima of
+    ``raw_pf``, the uncapped PF) see each other under the ceiling and are alike in width
+    (``sight_test``, ``sight_peak_ratio``), are one room narrowed by furniture, not two rooms
+    behind a door: a lintel or a wall above a doorway hides one side's ceiling from the other
+    (§3.2). Shallow children are promoted by :func:`_distinct_views`. When two or more such groups
+    remain, each becomes a room seed (the cells it had just above the saddle); a child that
+    joins a seed made at an earlier saddle (the next stretch of a corridor) takes that seed's
+    label. A component that never took part in a split is a seed as a whole. Seeds then grow
+    along Eq. (2) paths.
 
     In rooms wider than about twice their height the anisotropic PF saturates at the distance
     to the ceiling, and there furniture lowers the stack maximum by its own height (the free
@@ -312,6 +325,9 @@ def cluster_persistence(feat: CellFeatures, graph, params) -> np.ndarray:
     ii, jj = feat.cells[:, 0] - i0, feat.cells[:, 1] - j0
     image = np.full(shape, -np.inf)
     image[ii, jj] = pf
+    raw = pf if raw_pf is None else raw_pf
+    raw_image = np.full(shape, -np.inf)
+    raw_image[ii, jj] = raw
     cell_index = np.full(shape, -1, dtype=np.int64)
     cell_index[ii, jj] = np.arange(len(pf))
     step = s / 4.0
@@ -320,6 +336,7 @@ def cluster_persistence(feat: CellFeatures, graph, params) -> np.ndarray:
     structure = np.ones((3, 3), dtype=bool)
 
     seeds = np.full(len(pf), -1, dtype=np.int64)
+    seed_reps: list[tuple[int, int, int]] = []  # per seed: vis rep cell, sight cell and z
     n_seeds = 0
     prev_lab = None
     prev_peak = prev_area = prev_seeded = None
@@ -333,6 +350,10 @@ def cluster_persistence(feat: CellFeatures, graph, params) -> np.ndarray:
             n_prev = len(prev_peak)
             # a representative cell of every previous component -> its parent now
             reps = ndimage.maximum_position(image, prev_lab, np.arange(1, n_prev + 1))
+            sight_reps = None
+            if feat.top_z is not None and feat.busy is not None and params.sight_test:
+                sight_reps = cell_index[tuple(np.transpose(ndimage.maximum_position(
+                    raw_image, prev_lab, np.arange(1, n_prev + 1))))]
             parent = np.array([lab[r] for r in reps], dtype=np.int64)
             counts = np.bincount(parent, minlength=n + 1)
             for c in np.nonzero(counts >= 2)[0]:
@@ -341,21 +362,46 @@ def cluster_persistence(feat: CellFeatures, graph, params) -> np.ndarray:
                        if prev_peak[ch] - t >= params.min_persistence
                        and t <= params.saddle_ratio * prev_peak[ch]
                        and prev_area[ch] >= min_cells]
+                comp = prev_lab[ii, jj]
+                sight_points = None
+                if sight_reps is not None:
+                    sight_points = partial(_child_sight_points, feat, sight_reps, comp,
+                                           prev_seeded, seeds, seed_reps)
                 sig += _distinct_views(feat, [ch for ch in children if ch not in sig
                                               and prev_area[ch] >= min_cells
                                               and prev_peak[ch] - t >= step],
-                                       sig, children, cell_index, reps, params)
+                                       sig, children, cell_index, reps, params, sight_points)
                 if len(sig) < 2:
                     continue
-                groups = _see_each_other(feat, [cell_index[reps[ch]] for ch in sig], params)
+                # the candidates: each unseeded child, and every seed inside a seeded child
+                units = []      # (existing seed id or -1, child, vis rep cell, sight cell, z)
+                for ch in sig:
+                    if prev_seeded[ch + 1]:
+                        inside = np.unique(seeds[(comp == ch + 1) & (seeds >= 0)])
+                        units += [(int(k), ch, *seed_reps[k]) for k in inside]
+                    else:
+                        units.append((-1, ch, int(cell_index[reps[ch]]),
+                                      *_sight_point(feat, sight_reps, ch, comp)))
+                if len(units) < 2:
+                    continue
+                groups = _see_each_other(feat, units, params,
+                                         None if sight_reps is None else raw)
                 if groups.max() == 0:
                     continue  # they all see the same space: one room narrowed, not a door
                 for g in range(int(groups.max()) + 1):
-                    members = [sig[k] for k in np.nonzero(groups == g)[0]]
-                    if any(prev_seeded[ch + 1] for ch in members):
+                    members = [units[k] for k in np.nonzero(groups == g)[0]]
+                    new = [u[1] for u in members if u[0] < 0]
+                    if not new:
                         continue
-                    in_group = np.isin(prev_lab[ii, jj], np.asarray(members) + 1)
+                    old = [u[0] for u in members if u[0] >= 0]
+                    in_group = np.isin(prev_lab[ii, jj], np.asarray(new) + 1)
+                    if old:     # part of a room seeded at an earlier saddle (a corridor)
+                        seeds[in_group & (seeds < 0)] = old[0]
+                        continue
                     seeds[in_group & (seeds < 0)] = n_seeds
+                    best = max(new, key=lambda ch: prev_peak[ch])
+                    seed_reps.append((int(cell_index[reps[best]]),
+                                      *_sight_point(feat, sight_reps, best, comp)))
                     n_seeds += 1
                 seeded[c] = True
             np.logical_or.at(seeded, parent, prev_seeded[1:])
@@ -372,12 +418,23 @@ def cluster_persistence(feat: CellFeatures, graph, params) -> np.ndarray:
 
 
 def _distinct_views(feat: CellFeatures, weak: list[int], strong: list[int],
-                    children: np.ndarray, cell_index: np.ndarray, reps, params) -> list[int]:
+                    children: np.ndarray, cell_index: np.ndarray, reps, params,
+                    sight_points=None) -> list[int]:
     """Children too shallow for the PF test that still see a space of their own.
 
     A narrow corridor's PF peak is barely above its doors' saddles, yet from its highest free
     voxels one sees along the corridor and not into the rooms (§3.2). A weak child whose D_vis
-    to every other child exceeds ``vis_split_threshold`` counts as significant.
+    to every other child exceeds ``vis_split_threshold`` counts as significant, unless (with
+    ``sight_points``) its most open cell is in plain sight of one of the other children's:
+    then it is the next stretch of the same corridor or hall, whose D_vis is high only
+    because the two see different rooms through their doors, or lie beyond
+    ``visibility_range`` of each other's targets.
+
+    Parameters
+    ----------
+    sight_points : callable, optional
+        child -> list of (cell, z) sight points (see :func:`_sight_point`): the child's own,
+        or those of the rooms already seeded inside it.
 
     Returns
     -------
@@ -393,38 +450,142 @@ def _distinct_views(feat: CellFeatures, weak: list[int], strong: list[int],
         b = feat.visibility[feat.superpixel[[cell_index[reps[o]] for o in others]]]
         if a[0].sum() == 0:
             continue
-        if np.all(visibility_distance(a, b) > params.vis_split_threshold):
-            promoted.append(ch)
+        if not np.all(visibility_distance(a, b) > params.vis_split_threshold):
+            continue
+        if sight_points is not None:
+            mine = sight_points(ch)
+            theirs = [p for o in others for p in sight_points(o)]
+            if theirs and _in_sight(feat, np.asarray(mine * len(theirs)),
+                                    np.asarray(theirs), params.voxel_size,
+                                    params.visibility_range).any():
+                continue
+        promoted.append(ch)
     return promoted
 
 
-def _see_each_other(feat: CellFeatures, cells: list[int], params) -> np.ndarray:
-    """Group cells whose visibility vectors nearly agree (D_vis < ``vis_merge_threshold``).
+def _see_each_other(feat: CellFeatures, units: list[tuple], params,
+                    raw_pf: np.ndarray | None = None) -> np.ndarray:
+    """Group candidate rooms that see the same space, or see each other.
+
+    Two candidates are one room when the visibility vectors of their representatives nearly
+    agree (D_vis of Eq. (3) below ``vis_merge_threshold``; two cells that see nothing at all
+    are no evidence). With ``raw_pf`` (the line-of-sight test on), they are one room too when
+    their most open cells see each other (:func:`_in_sight`) and their raw PF peaks are alike
+    (the lower at least ``sight_peak_ratio`` of the higher): the stretches of one corridor,
+    split by the bumps its doors and cupboards make in the PF, have about the same width and
+    lie in plain sight of one another; a room seen from a corridor through a wide opening is
+    wider than the corridor, and stays a room.
 
     Parameters
     ----------
     feat : CellFeatures
-    cells : list of int
-        One representative cell per candidate room.
+    units : list of tuple
+        Per candidate ``(seed or -1, child, vis cell, sight cell, sight z)``; the vis cell is its
+        capped-PF peak, the sight cell and z come from :func:`_sight_point`.
     params : SegmentationParams
+    raw_pf : (C,) float ndarray, optional
+        Uncapped PF per cell; None skips the line-of-sight test.
 
     Returns
     -------
-    (len(cells),) int64 ndarray
-        Group id per cell, 0..G-1. Without visibility every cell is its own group. Two cells
-        that see nothing at all are not grouped (no evidence).
+    (len(units),) int64 ndarray
+        Group id per candidate, 0..G-1.
     """
-    n = len(cells)
-    if feat.visibility is None or params.vis_merge_threshold <= 0:
-        return np.arange(n, dtype=np.int64)
-    vis = feat.visibility[feat.superpixel[np.asarray(cells)]]
+    n = len(units)
     a, b = np.triu_indices(n, k=1)
-    tot = vis[a].sum(axis=1) + vis[b].sum(axis=1)
-    d = visibility_distance(vis[a], vis[b])
-    close = (d < params.vis_merge_threshold) & (tot > 0)
+    close = np.zeros(len(a), dtype=bool)
+    if feat.visibility is not None and params.vis_merge_threshold > 0:
+        vis = feat.visibility[feat.superpixel[np.asarray([u[2] for u in units])]]
+        tot = vis[a].sum(axis=1) + vis[b].sum(axis=1)
+        close |= (visibility_distance(vis[a], vis[b]) < params.vis_merge_threshold) & (tot > 0)
+    if raw_pf is not None and feat.busy is not None:
+        sight = np.asarray([(u[3], u[4]) for u in units], dtype=np.int64)
+        peak = raw_pf[sight[:, 0]]
+        alike = np.minimum(peak[a], peak[b]) >= params.sight_peak_ratio * np.maximum(peak[a],
+                                                                                    peak[b])
+        test = alike & ~close
+        if test.any():
+            close[test] = _in_sight(feat, sight[a[test]], sight[b[test]], params.voxel_size,
+                                    params.visibility_range)
     graph = symmetric_graph(n, a[close], b[close], np.ones(int(close.sum())))
     _, groups = csgraph.connected_components(graph, directed=False)
     return relabel(groups)
+
+
+def _sight_point(feat: CellFeatures, sight_reps, child: int, cell_comp: np.ndarray
+                 ) -> tuple[int, int]:
+    """Cell and voxel layer from which a candidate room looks at the others.
+
+    The cell is the candidate's raw-PF maximum (its most open spot); the layer is the median
+    top free voxel of the candidate's cells, leaving out the stacks whose top free voxel is
+    the top of the grid (holes in the scanned ceiling), so the sight line runs under the
+    ceiling and a lintel over a doorway blocks it.
+
+    Returns
+    -------
+    (cell, z) : tuple of int
+        (-1, -1) when line-of-sight tests are off.
+    """
+    if sight_reps is None:
+        return -1, -1
+    tops = feat.top_z[cell_comp == child + 1]
+    covered = tops[tops < feat.busy.shape[2] - 1]
+    z = int(np.median(covered if len(covered) else tops))
+    return int(sight_reps[child]), z
+
+
+def _child_sight_points(feat: CellFeatures, sight_reps, comp: np.ndarray, seeded: np.ndarray,
+                        seeds: np.ndarray, seed_reps: list, child: int) -> list[tuple[int, int]]:
+    """Sight points of a child: its own, or those of the rooms already seeded inside it."""
+    if seeded[child + 1]:
+        inside = np.unique(seeds[(comp == child + 1) & (seeds >= 0)])
+        return [tuple(seed_reps[k][1:]) for k in inside]
+    return [_sight_point(feat, sight_reps, child, comp)]
+
+
+def _in_sight(feat: CellFeatures, a: np.ndarray, b: np.ndarray, voxel_size: float,
+              max_range: float) -> np.ndarray:
+    """Whether sight points a[k] and b[k] see each other under the ceiling (§3.2).
+
+    A scanned wall has holes (voxels no point fell in), and one sight line through such a hole
+    would join two rooms. The test therefore needs a beam of six parallel lines to be clear:
+    the line between the two cells and the lines shifted one voxel to either side, each at the
+    lower of the two layers and one layer below it. An opening wide enough to walk through
+    passes them all; a lintel stops them all.
+
+    Parameters
+    ----------
+    feat : CellFeatures
+    a, b : (M, 2) int ndarray
+        (cell, z) per candidate (see :func:`_sight_point`).
+    voxel_size, max_range : float [m]
+
+    Returns
+    -------
+    (M,) bool ndarray
+    """
+    out = np.zeros(len(a), dtype=bool)
+    shape = np.asarray(feat.busy.shape)
+    for k, ((p, zp), (q, zq)) in enumerate(zip(a, b)):
+        z = min(zp, zq)
+        src = feat.cells[p].astype(np.float64)
+        dst = feat.cells[q].astype(np.float64)
+        d = dst - src
+        if not np.any(d):
+            out[k] = True
+            continue
+        side = np.array([-d[1], d[0]]) / np.linalg.norm(d)
+        starts, ends = [], []
+        for shift in (-1.0, 0.0, 1.0):
+            for dz in (0, -1):
+                starts.append([*np.rint(src + shift * side), z + dz])
+                ends.append([*np.rint(dst + shift * side), z + dz])
+        starts = np.clip(np.asarray(starts, dtype=np.int64), 0, shape - 1)
+        ends = np.clip(np.asarray(ends, dtype=np.int64), 0, shape - 1)
+        clear = [visibility_vectors(feat.busy, voxel_size, s0[None], s1[None], max_range)[0, 0]
+                 for s0, s1 in zip(starts, ends)]
+        out[k] = bool(np.all(clear))
+    return out
 
 
 def cluster_cells(feat: CellFeatures, params) -> np.ndarray:
@@ -444,10 +605,11 @@ def cluster_cells(feat: CellFeatures, params) -> np.ndarray:
         graph = cell_graph(feat, params)
         labels = cluster_paper(feat, graph, params)
     else:
+        raw_pf = feat.pf
         if params.pf_cap > 0:
             feat = replace(feat, pf=np.minimum(feat.pf, params.pf_cap))
         graph = cell_graph(feat, params)
-        labels = cluster_persistence(feat, graph, params)
+        labels = cluster_persistence(feat, graph, params, raw_pf)
     # isolated islands the growth could not reach become their own room
     if (labels < 0).any():
         n_comp, comp = csgraph.connected_components(graph, directed=False)

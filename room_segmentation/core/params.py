@@ -123,6 +123,8 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     'saddle_ratio': Interval(float, 0.0, 1.0),
     'min_persistence': Interval(float, 0.0, None),
     'vis_merge_threshold': Interval(float, 0.0, 1.0),
+    'sight_test': Boolean(),
+    'sight_peak_ratio': Interval(float, 0.0, 1.0),
     'pf_cap': Interval(float, 0.0, None),
     'vis_split_threshold': Interval(float, 0.0, 1.0),
     # 3.4 back to 3D
@@ -225,6 +227,11 @@ class SegmentationParams:
     """'persistence' only: and when lower peak - saddle exceeds this [m]."""
     vis_merge_threshold: float = 0.25
     """'persistence' only: peaks whose D_vis (Eq. (3)) is below this are one room; 0 = off."""
+    sight_test: bool = True
+    """'persistence' only: peaks whose most open cells see each other under the ceiling are one
+    space (see sight_peak_ratio), and a shallow peak in sight of another is no room."""
+    sight_peak_ratio: float = 0.8
+    """'persistence' only: two peaks in sight are one room when lower / higher >= this."""
     vis_split_threshold: float = 0.8
     """'persistence' only: a shallow peak whose D_vis to its neighbours exceeds this is a room."""
     pf_cap: float = 1.5

@@ -144,7 +144,8 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
 
     with prof.stage('clustering'):
         feat = clustering.CellFeatures(cells=cells, xy=grid.cell_centres_xy(cells), pf=cell_pf,
-                                       superpixel=superpixel, visibility=vis)
+                                       superpixel=superpixel, visibility=vis, top_z=top_z,
+                                       busy=busy)
         cell_labels = clustering.cluster_cells(feat, params)
         room_map = np.full(grid.shape[:2], -1, dtype=np.int32)
         room_map[cells[:, 0], cells[:, 1]] = cell_labels

@@ -52,6 +52,12 @@ class ExtrusionParams:
         Unknown pixels inside a ground-truth room (floor the 2D laser did not see behind
         clutter, which a 3D scanner would see) get floor and ceiling too; no wall is added, so
         room boundaries still come from the map only.
+    boundary_wall_band : float [m]
+        Occupied pixels within this distance of a ground-truth room boundary (between two
+        rooms, or a room and no room) are walls whatever their blob: a 2D SLAM map draws a
+        glass wall, or a wall the laser saw at a grazing angle, as a dotted line, which would
+        otherwise become low furniture. Only pixels the map marks occupied are promoted; no
+        wall is added. 0 = off.
     lintel_gap : float [m]
         Gaps narrower than this between wall pixels are doorways: a 2D map shows them as free
         space, but a building has a wall above every door. They get a lintel from
@@ -73,6 +79,7 @@ class ExtrusionParams:
     main_structure_fraction: float = 0.1
     wall_band: float = 0.3
     floor_under_unknown_rooms: bool = True
+    boundary_wall_band: float = 0.2
     lintel_gap: float = 1.2
     lintel_height: float = 2.1
     points_per_m2: float = 1200.0
@@ -223,15 +230,17 @@ def _align(raster: np.ndarray, shape: tuple[int, int], free: np.ndarray | None) 
 # ------------------------------------------------------------------------------------------
 # Mesh
 # ------------------------------------------------------------------------------------------
-def classify_occupied(occupied: np.ndarray, params: ExtrusionParams = ExtrusionParams()
-                      ) -> tuple[np.ndarray, np.ndarray]:
+def classify_occupied(occupied: np.ndarray, params: ExtrusionParams = ExtrusionParams(),
+                      gt: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Split occupied cells (nx, ny) bool into walls and low furniture.
 
     Blobs are 8-connected after closing gaps of up to 0.2 m.  The *main wall structure* is every
     blob of at least ``main_structure_fraction`` of the largest blob's area (and at least
     ``min_wall_area``); those are walls.  A blob detached from it is a wall only when its
     bounding box is at least ``min_wall_length`` long (a broken or free-standing wall);
-    everything else (desk rows, cupboards, bins, pillars) is low furniture.
+    everything else (desk rows, cupboards, bins, pillars) is low furniture.  With the
+    ground truth ``gt`` (nx, ny) int, occupied cells within ``boundary_wall_band`` of a room
+    boundary are walls too (see :class:`ExtrusionParams`).
     """
     from scipy import ndimage
 
@@ -248,7 +257,31 @@ def classify_occupied(occupied: np.ndarray, params: ExtrusionParams = ExtrusionP
     is_wall = main | (length >= params.min_wall_length)
     is_wall[0] = False
     walls = occupied & is_wall[lab]
+    if gt is not None and params.boundary_wall_band > 0:
+        walls |= occupied & room_boundary_band(gt, params.boundary_wall_band)
     return walls, occupied & ~walls
+
+
+def room_boundary_band(gt: np.ndarray, band: float) -> np.ndarray:
+    """Cells (nx, ny) bool within ``band`` [m] of a boundary of the ground truth ``gt``.
+
+    A boundary separates two different rooms, or a room from the outside: the cells of no
+    room (-1) connected to the border of the image. Unlabelled holes inside a room (furniture
+    the annotator left out) are not boundaries.
+    """
+    from scipy import ndimage
+
+    r = max(1, int(round(band / RESOLUTION)))
+    size = 2 * r + 1
+    none, _ = ndimage.label(gt < 0)
+    edge = np.unique(np.concatenate([none[0], none[-1], none[:, 0], none[:, -1]]))
+    outside = np.isin(none, edge[edge > 0])
+    big = np.iinfo(np.int32).max
+    hi = ndimage.maximum_filter(np.where(gt >= 0, gt, -1), size=size)
+    lo = ndimage.minimum_filter(np.where(gt >= 0, gt, big), size=size)
+    two_rooms = (hi >= 0) & (lo < hi)
+    near_outside = ndimage.maximum_filter(outside, size=size)
+    return two_rooms | ((hi >= 0) & near_outside)
 
 
 def rectangles(mask: np.ndarray) -> np.ndarray:
@@ -277,58 +310,50 @@ def rectangles(mask: np.ndarray) -> np.ndarray:
     return np.asarray(out, dtype=np.int64).reshape(-1, 4)
 
 
-def _run_to_wall(walls: np.ndarray) -> np.ndarray:
-    """Cells [px] from each cell to the nearest wall cell before it along axis 0 (inf: none)."""
-    n = walls.shape[0]
-    idx = np.where(walls, np.arange(n)[:, None], -1)
-    last = np.maximum.accumulate(idx, axis=0)
-    dist = np.arange(n)[:, None] - last
-    return np.where(last >= 0, dist, np.inf)
-
-
-def doorway_lintels(walls: np.ndarray, gap: float) -> np.ndarray:
+def doorway_lintels(walls: np.ndarray, gap: float, chunk: int = 200_000) -> np.ndarray:
     """Cells of the openings narrower than ``gap`` [m] between wall cells: the doorways.
 
-    A cell lies in a doorway when, along a row, a column or a diagonal, walls stand on both
-    sides of it less than ``gap`` apart.
+    A cell lies in a doorway when a wall stands on the far side of it, less than ``gap`` from
+    its nearest wall: from each non-wall cell the line pointing away from the nearest wall
+    cell is followed for ``gap`` minus that distance. This holds for walls in any direction.
+    The cells found are widened by 0.1 m to cover the thickness of the wall.
 
     Parameters
     ----------
     walls : (nx, ny) bool
     gap : float [m]
         0 returns no cells.
+    chunk : int
+        Cells tested at a time (bounds the memory).
 
     Returns
     -------
     (nx, ny) bool
     """
+    from scipy import ndimage
+
     limit = gap / RESOLUTION
     out = np.zeros_like(walls)
     if limit <= 0 or not walls.any():
         return out
-    nx, ny = walls.shape
-    for view in ('rows', 'cols', 'diag', 'anti'):
-        if view == 'rows':
-            w = walls
-        elif view == 'cols':
-            w = walls.T
-        else:
-            # shear so that a diagonal line (i + t, j +- t) becomes a column k of w[t, k]
-            w = np.zeros((nx, nx + ny), dtype=bool)
-            i, j = np.nonzero(walls)
-            w[i, (i - j + ny - 1) if view == 'diag' else (i + j)] = True
-        before = _run_to_wall(w)
-        after = _run_to_wall(w[::-1])[::-1]
-        step = np.sqrt(2.0) if view in ('diag', 'anti') else 1.0
-        door = (~w) & ((before + after) * step <= limit)
-        if view == 'rows':
-            out |= door
-        elif view == 'cols':
-            out |= door.T
-        else:
-            i, j = np.mgrid[0:nx, 0:ny]
-            out |= door[i, (i - j + ny - 1) if view == 'diag' else (i + j)]
-    return out
+    dist, (ni, nj) = ndimage.distance_transform_edt(~walls, return_indices=True)
+    ci, cj = np.nonzero((dist > 0) & (dist < limit / 2.0 + 1.0))
+    steps = np.arange(1.0, limit + 1.0, 0.5)
+    for k in range(0, len(ci), chunk):
+        i, j = ci[k:k + chunk], cj[k:k + chunk]
+        d = dist[i, j]
+        u = np.stack([i - ni[i, j], j - nj[i, j]], axis=1) / d[:, None]
+        t = steps[None, :]
+        si = np.rint(i[:, None] + u[:, 0, None] * t).astype(np.int64)
+        sj = np.rint(j[:, None] + u[:, 1, None] * t).astype(np.int64)
+        inside = (si >= 0) & (si < walls.shape[0]) & (sj >= 0) & (sj < walls.shape[1])
+        hit = np.zeros(si.shape, dtype=bool)
+        hit[inside] = walls[si[inside], sj[inside]]
+        hit &= (d[:, None] + t) <= limit
+        door = hit.any(axis=1)
+        out[i[door], j[door]] = True
+    # the cells found run along the opening; widen them to the wall's thickness
+    return ndimage.binary_dilation(out, iterations=2) & ~walls & (dist < limit / 2.0 + 1.0)
 
 
 def extrusion_mesh(free: np.ndarray, walls: np.ndarray, furniture: np.ndarray,
@@ -444,7 +469,7 @@ def extrude_map(map_path: str | Path, gt_path: str | Path, fmt: str, seed: int =
     rng = np.random.default_rng(seed)
     free, occupied = read_occupancy(map_path, fmt, params)
     gt = read_ground_truth(gt_path, fmt, shape=free.shape, free=free)
-    walls, furniture = classify_occupied(occupied, params)
+    walls, furniture = classify_occupied(occupied, params, gt)
     unknown_room = (gt >= 0) & ~free & ~occupied if params.floor_under_unknown_rooms else None
     mesh = extrusion_mesh(free, walls, furniture, params, extra_floor=unknown_room)
     positions = place_map_scanners(gt, free, params, rng)
