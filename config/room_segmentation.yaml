@@ -45,7 +45,7 @@ room_segmentation_node:
     neighbourhood_radius: 0.75  # Radius of the sparse neighbourhood graph on which Eq. (2) is evaluated [m].
     merge_distance: 3.0  # Leftover cells farther than this Eq. (2) path length from every cluster start a new one.
     min_room_area: 1.0  # Rooms smaller than this floor area are merged into their neighbour [m2].
-    saddle_ratio: 0.75  # 'persistence' only: two PF peaks are separate rooms when saddle < ratio * lower peak.
+    saddle_ratio: 0.8  # 'persistence' only: two PF peaks are separate rooms when saddle < ratio * lower peak.
     min_persistence: 0.25  # 'persistence' only: and when lower peak - saddle exceeds this [m].
     vis_merge_threshold: 0.25  # 'persistence' only: peaks whose D_vis (Eq. (3)) is below this are one room; 0 = off.
     sight_test: true  # 'persistence' only: peaks whose most open cells see each other under the ceiling are one space (see sight_peak_ratio), and a shallow peak in sight of another is no room.

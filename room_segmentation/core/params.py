@@ -221,7 +221,7 @@ class SegmentationParams:
     """Leftover cells farther than this Eq. (2) path length from every cluster start a new one."""
     min_room_area: float = 1.0
     """Rooms smaller than this floor area are merged into their neighbour [m2]."""
-    saddle_ratio: float = 0.75
+    saddle_ratio: float = 0.8
     """'persistence' only: two PF peaks are separate rooms when saddle < ratio * lower peak."""
     min_persistence: float = 0.25
     """'persistence' only: and when lower peak - saddle exceeds this [m]."""
