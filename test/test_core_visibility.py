@@ -191,3 +191,16 @@ def test_top_free_voxel_stays_under_the_ceiling():
     # without busy: the plain highest interior voxel
     _, top_plain = _visibility.top_free_voxels(interior_mask)
     assert top_plain.tolist() == [8, 8]
+
+
+def test_segments_clear_pairwise_with_a_wall_between():
+    from room_segmentation.core.visibility import segments_clear
+
+    busy = np.zeros((20, 10, 6), dtype=bool)
+    busy[10, :, :4] = True                      # a wall 4 voxels high across x = 10
+    starts = np.array([[2, 5, 1], [2, 5, 5], [2, 5, 1], [3, 3, 2]])
+    ends = np.array([[17, 5, 1], [17, 5, 5], [8, 2, 3], [3, 3, 2]])
+    # through the wall; over it; both ends on one side; a single voxel
+    np.testing.assert_array_equal(segments_clear(busy, starts, ends),
+                                  [False, True, True, True])
+    assert segments_clear(busy, np.zeros((0, 3)), np.zeros((0, 3))).shape == (0,)

@@ -26,7 +26,7 @@ from scipy.sparse import csgraph
 from scipy.spatial import cKDTree
 
 from .cells import neighbour_pairs, symmetric_graph
-from .visibility import visibility_distance, visibility_vectors
+from .visibility import segments_clear, visibility_distance
 
 
 @dataclass
@@ -564,28 +564,26 @@ def _in_sight(feat: CellFeatures, a: np.ndarray, b: np.ndarray, voxel_size: floa
     -------
     (M,) bool ndarray
     """
-    out = np.zeros(len(a), dtype=bool)
+    a = np.asarray(a, dtype=np.int64).reshape(-1, 2)
+    b = np.asarray(b, dtype=np.int64).reshape(-1, 2)
+    if len(a) == 0:
+        return np.zeros(0, dtype=bool)
     shape = np.asarray(feat.busy.shape)
-    for k, ((p, zp), (q, zq)) in enumerate(zip(a, b)):
-        z = min(zp, zq)
-        src = feat.cells[p].astype(np.float64)
-        dst = feat.cells[q].astype(np.float64)
-        d = dst - src
-        if not np.any(d):
-            out[k] = True
-            continue
-        side = np.array([-d[1], d[0]]) / np.linalg.norm(d)
-        starts, ends = [], []
-        for shift in (-1.0, 0.0, 1.0):
-            for dz in (0, -1):
-                starts.append([*np.rint(src + shift * side), z + dz])
-                ends.append([*np.rint(dst + shift * side), z + dz])
-        starts = np.clip(np.asarray(starts, dtype=np.int64), 0, shape - 1)
-        ends = np.clip(np.asarray(ends, dtype=np.int64), 0, shape - 1)
-        clear = [visibility_vectors(feat.busy, voxel_size, s0[None], s1[None], max_range)[0, 0]
-                 for s0, s1 in zip(starts, ends)]
-        out[k] = bool(np.all(clear))
-    return out
+    src = feat.cells[a[:, 0]].astype(np.float64)
+    dst = feat.cells[b[:, 0]].astype(np.float64)
+    z = np.minimum(a[:, 1], b[:, 1])
+    d = dst - src
+    length = np.linalg.norm(d, axis=1)
+    side = np.column_stack([-d[:, 1], d[:, 0]]) / np.maximum(length, 1e-9)[:, None]
+    starts, ends = [], []
+    for shift in (-1.0, 0.0, 1.0):
+        for dz in (0, -1):
+            starts.append(np.column_stack([np.rint(src + shift * side), z + dz]))
+            ends.append(np.column_stack([np.rint(dst + shift * side), z + dz]))
+    starts = np.clip(np.concatenate(starts).astype(np.int64), 0, shape - 1)
+    ends = np.clip(np.concatenate(ends).astype(np.int64), 0, shape - 1)
+    clear = segments_clear(feat.busy, starts, ends).reshape(6, len(a)).all(axis=0)
+    return clear & (length * voxel_size <= max_range)
 
 
 def cluster_cells(feat: CellFeatures, params) -> np.ndarray:

@@ -130,29 +130,53 @@ def visibility_vectors(busy: np.ndarray, voxel_size: float,
     -------
     (S, T) bool ndarray
     """
-    shape = np.asarray(busy.shape)
-    flat = busy.ravel()
-    src = sources.astype(np.float64) + 0.5
-    tgt = targets.astype(np.float64) + 0.5
+    src = np.asarray(sources, dtype=np.float64)
+    tgt = np.asarray(targets, dtype=np.float64)
     vis = np.zeros((len(src), len(tgt)), dtype=bool)
-    range_vox = max_range / voxel_size
     # pairs in range
     d = np.linalg.norm(src[:, None, :2] - tgt[None, :, :2], axis=2)
-    pi, ti = np.nonzero(d <= range_vox)
-    if len(pi) == 0:
-        return vis
-    seg = tgt[ti] - src[pi]
-    length = np.linalg.norm(seg, axis=1)
-    n_samples = np.maximum(np.ceil(length * 2.0).astype(np.int64) - 1, 0)
+    pi, ti = np.nonzero(d <= max_range / voxel_size)
+    if len(pi):
+        vis[pi, ti] = segments_clear(busy, src[pi], tgt[ti], chunk_samples)
+    return vis
+
+
+def segments_clear(busy: np.ndarray, starts: np.ndarray, ends: np.ndarray,
+                   chunk_samples: int = 4_000_000) -> np.ndarray:
+    """Whether the 3D segment between each pair of voxel centres crosses no busy voxel.
+
+    Each segment is sampled every half voxel, its end points excluded (§3.2).
+
+    Parameters
+    ----------
+    busy : (nx, ny, nz) bool ndarray
+    starts, ends : (M, 3) int or float ndarray
+        Voxel indices of the end points.
+    chunk_samples : int
+        Samples processed at a time (bounds the memory).
+
+    Returns
+    -------
+    (M,) bool ndarray
+    """
+    shape = np.asarray(busy.shape)
+    flat = busy.ravel()
+    src = np.asarray(starts, dtype=np.float64) + 0.5
+    seg = np.asarray(ends, dtype=np.float64) + 0.5 - src
+    clear = np.ones(len(src), dtype=bool)
+    if len(src) == 0:
+        return clear
+    n_samples = np.maximum(np.ceil(np.linalg.norm(seg, axis=1) * 2.0).astype(np.int64) - 1, 0)
     order = np.argsort(n_samples, kind='stable')
-    pi, ti, seg, n_samples = pi[order], ti[order], seg[order], n_samples[order]
-    src32 = src.astype(np.float32)
-    seg32 = seg.astype(np.float32)
+    src32 = src[order].astype(np.float32)
+    seg32 = seg[order].astype(np.float32)
+    n_samples = n_samples[order]
     index_dtype = np.int32 if busy.size < 2**31 else np.int64
+    out = np.ones(len(src), dtype=bool)
     start = 0
-    while start < len(pi):
+    while start < len(src):
         # pairs are sorted by length: the chunk's last pair is its longest
-        cost = np.arange(1, len(pi) - start + 1) * np.maximum(n_samples[start:], 1)
+        cost = np.arange(1, len(src) - start + 1) * np.maximum(n_samples[start:], 1)
         stop = start + max(1, int(np.searchsorted(cost, chunk_samples, side='right')))
         sl = slice(start, stop)
         m = max(int(n_samples[stop - 1]), 1)
@@ -161,12 +185,13 @@ def visibility_vectors(busy: np.ndarray, voxel_size: float,
         t = np.minimum(np.arange(1, m + 1, dtype=np.float32)[None, :], n) / (n + 1.0)
         lin = np.zeros(t.shape, dtype=index_dtype)
         for axis in range(3):
-            coord = src32[pi[sl], axis, None] + t * seg32[sl, axis, None]
+            coord = src32[sl, axis, None] + t * seg32[sl, axis, None]
             idx = np.clip(coord.astype(index_dtype), 0, shape[axis] - 1)
             lin = lin * shape[axis] + idx if axis else idx
-        vis[pi[sl], ti[sl]] = ~flat[lin].any(axis=1)
+        out[sl] = ~flat[lin].any(axis=1)
         start = stop
-    return vis
+    clear[order] = out
+    return clear
 
 
 def visibility_distance(va: np.ndarray, vb: np.ndarray) -> np.ndarray:
