@@ -238,6 +238,32 @@ def test_shallow_peak_with_a_view_of_its_own_is_a_room():
                                        off) == []
 
 
+def test_shallow_peak_in_sight_of_a_neighbour_is_no_room():
+    # the views of the test above; walls at x = 3 and x = 7 (y <= 2) hide the peaks at y = 0
+    cells = np.array([[0, 0], [5, 0], [10, 0], [5, 5], [0, 5]])
+    vis = np.zeros((5, 12), dtype=bool)
+    vis[0, :4] = True
+    vis[1, 4:8] = True
+    vis[2, 1:4] = True
+    busy = np.zeros((12, 8, 4), dtype=bool)
+    busy[3, :3] = True
+    busy[7, :3] = True
+    feat = _clustering.CellFeatures(cells=cells, xy=cells * 0.18, pf=np.ones(5),
+                                    superpixel=np.array([0, 1, 2, 1, 0]), visibility=vis,
+                                    top_z=np.ones(5, dtype=np.int64), busy=busy)
+    index = np.arange(5).reshape(5, 1)
+    reps = [(0, 0), (1, 0), (2, 0)]
+    children = np.array([0, 1, 2])
+    points = {0: [(0, 1)], 1: [(1, 1)], 2: [(2, 1)]}
+    promoted = _clustering._distinct_views(feat, [1, 2], [0], children, index, reps,
+                                           SegmentationParams(), points.get)
+    assert promoted == [1]                      # hidden from both: a space of its own
+    # a room already seeded inside child 1 stands at (5, 5), in plain sight of child 0's (0, 5)
+    points = {0: [(0, 1), (4, 1)], 1: [(1, 1), (3, 1)], 2: [(2, 1)]}
+    assert _clustering._distinct_views(feat, [1, 2], [0], children, index, reps,
+                                       SegmentationParams(), points.get) == []
+
+
 def narrowed_space_features(lintel: bool, n=16, gap=5, nz=12):
     """Two n x n halves of one space, joined through a full-height partition by a gap.
 

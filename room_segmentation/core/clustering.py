@@ -228,6 +228,7 @@ def merge_small_clusters(graph, labels: np.ndarray, min_cells: int) -> np.ndarra
         Labels renumbered 0..K-1 (-1 kept where unreachable).
     """
     labels = labels.copy()
+    graph = graph.tocsr()
     while True:
         ids, counts = np.unique(labels[labels >= 0], return_counts=True)
         small = ids[counts < min_cells]
@@ -235,10 +236,18 @@ def merge_small_clusters(graph, labels: np.ndarray, min_cells: int) -> np.ndarra
             break
         # dissolve the smallest first so that chains of small pieces resolve sensibly
         victim = small[np.argmin(counts[counts < min_cells])]
-        seeds = labels.copy()
-        seeds[labels == victim] = -1
-        grown, _ = grow_clusters(graph, seeds)
-        labels = np.where(labels == victim, grown, labels)
+        inside = np.flatnonzero(labels == victim)
+        # paths from the other clusters enter the victim through its labelled neighbours, so
+        # growing from those over the victim's cells alone gives the same labels
+        ring = np.unique(graph[inside].indices)
+        ring = ring[(labels[ring] >= 0) & (labels[ring] != victim)]
+        if len(ring) == 0:
+            labels[inside] = -1             # an island too small to be a room
+            continue
+        local = np.concatenate([inside, ring])
+        seeds = np.concatenate([np.full(len(inside), -1), labels[ring]])
+        grown, _ = grow_clusters(graph[local][:, local], seeds)
+        labels[inside] = grown[:len(inside)]
     return relabel(labels)
 
 
@@ -356,13 +365,13 @@ def cluster_persistence(feat: CellFeatures, graph, params,
                     raw_image, prev_lab, np.arange(1, n_prev + 1))))]
             parent = np.array([lab[r] for r in reps], dtype=np.int64)
             counts = np.bincount(parent, minlength=n + 1)
+            comp = prev_lab[ii, jj]             # previous component of every cell
             for c in np.nonzero(counts >= 2)[0]:
                 children = np.nonzero(parent == c)[0]
                 sig = [ch for ch in children
                        if prev_peak[ch] - t >= params.min_persistence
                        and t <= params.saddle_ratio * prev_peak[ch]
                        and prev_area[ch] >= min_cells]
-                comp = prev_lab[ii, jj]
                 sight_points = None
                 if sight_reps is not None:
                     sight_points = partial(_child_sight_points, feat, sight_reps, comp,
@@ -377,8 +386,8 @@ def cluster_persistence(feat: CellFeatures, graph, params,
                 units = []      # (existing seed id or -1, child, vis rep cell, sight cell, z)
                 for ch in sig:
                     if prev_seeded[ch + 1]:
-                        inside = np.unique(seeds[(comp == ch + 1) & (seeds >= 0)])
-                        units += [(int(k), ch, *seed_reps[k]) for k in inside]
+                        units += [(int(k), ch, *seed_reps[k])
+                                  for k in _seeds_inside(seeds, comp, ch)]
                     else:
                         units.append((-1, ch, int(cell_index[reps[ch]]),
                                       *_sight_point(feat, sight_reps, ch, comp)))
@@ -394,7 +403,7 @@ def cluster_persistence(feat: CellFeatures, graph, params,
                     if not new:
                         continue
                     old = [u[0] for u in members if u[0] >= 0]
-                    in_group = np.isin(prev_lab[ii, jj], np.asarray(new) + 1)
+                    in_group = np.isin(comp, np.asarray(new) + 1)
                     if old:     # part of a room seeded at an earlier saddle (a corridor)
                         seeds[in_group & (seeds < 0)] = old[0]
                         continue
@@ -408,9 +417,10 @@ def cluster_persistence(feat: CellFeatures, graph, params,
         prev_lab, prev_peak, prev_area, prev_seeded = lab, peak, area, seeded
     # components that never split are rooms on their own
     if prev_lab is not None:
+        comp = prev_lab[ii, jj]
         for c in range(1, len(prev_peak) + 1):
             if not prev_seeded[c]:
-                in_comp = prev_lab[ii, jj] == c
+                in_comp = comp == c
                 seeds[in_comp & (seeds < 0)] = n_seeds
                 n_seeds += 1
     grown, _ = grow_clusters(graph, seeds)
@@ -455,9 +465,10 @@ def _distinct_views(feat: CellFeatures, weak: list[int], strong: list[int],
         if sight_points is not None:
             mine = sight_points(ch)
             theirs = [p for o in others for p in sight_points(o)]
-            if theirs and _in_sight(feat, np.asarray(mine * len(theirs)),
-                                    np.asarray(theirs), params.voxel_size,
-                                    params.visibility_range).any():
+            pairs = [(m, q) for m in mine for q in theirs]
+            if pairs and _in_sight(feat, np.asarray([m for m, _ in pairs]),
+                                   np.asarray([q for _, q in pairs]), params.voxel_size,
+                                   params.visibility_range).any():
                 continue
         promoted.append(ch)
     return promoted
@@ -538,9 +549,13 @@ def _child_sight_points(feat: CellFeatures, sight_reps, comp: np.ndarray, seeded
                         seeds: np.ndarray, seed_reps: list, child: int) -> list[tuple[int, int]]:
     """Sight points of a child: its own, or those of the rooms already seeded inside it."""
     if seeded[child + 1]:
-        inside = np.unique(seeds[(comp == child + 1) & (seeds >= 0)])
-        return [tuple(seed_reps[k][1:]) for k in inside]
+        return [tuple(seed_reps[k][1:]) for k in _seeds_inside(seeds, comp, child)]
     return [_sight_point(feat, sight_reps, child, comp)]
+
+
+def _seeds_inside(seeds: np.ndarray, comp: np.ndarray, child: int) -> np.ndarray:
+    """Ids of the room seeds among the cells of component ``child`` (comp == child + 1)."""
+    return np.unique(seeds[(comp == child + 1) & (seeds >= 0)])
 
 
 def _in_sight(feat: CellFeatures, a: np.ndarray, b: np.ndarray, voxel_size: float,
