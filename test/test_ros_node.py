@@ -7,6 +7,7 @@ runs do not cross-talk.
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 import os
 from pathlib import Path
 import signal
@@ -141,6 +142,39 @@ def building():
     return points32, segment_rooms(points32, params)
 
 
+def node_command(params_file: Path) -> list[str]:
+    """The command line that starts the node with ``params_file``."""
+    return [sys.executable, '-m', 'room_segmentation.node', '--ros-args',
+            '--params-file', str(params_file)]
+
+
+@contextmanager
+def node_on_own_domain(ros_env, params_file: Path, offset: int, probe_name: str):
+    """A node subprocess on ROS_DOMAIN_ID + ``offset``, away from the session's node.
+
+    Yields ``(probe node, executor, outcome)``; after the block the node is stopped with
+    SIGINT and ``outcome`` holds its ``returncode`` and merged stdout/stderr ``out``.
+    """
+    domain = (int(ros_env['ROS_DOMAIN_ID']) + offset) % 101
+    proc = subprocess.Popen(node_command(params_file),
+                            env=dict(ros_env, ROS_DOMAIN_ID=str(domain)),
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    outcome: dict = {}
+    try:
+        node = rclpy.create_node(probe_name, context=context)
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        yield node, executor, outcome
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+        proc.send_signal(signal.SIGINT)
+        outcome['out'], _ = proc.communicate(timeout=10)
+        outcome['returncode'] = proc.returncode
+
+
 @pytest.fixture(scope='module')
 def session(ros_env, building, tmp_path_factory):
     """The node subprocess, the probe, the answers before the first result, then the outputs."""
@@ -151,10 +185,8 @@ def session(ros_env, building, tmp_path_factory):
                            '    input_qos_depth: 5\n')
     log_path = folder / 'node.log'
     with open(log_path, 'wb') as log:
-        proc = subprocess.Popen(
-            [sys.executable, '-m', 'room_segmentation.node', '--ros-args',
-             '--params-file', str(params_file)],
-            env=ros_env, stdout=log, stderr=subprocess.STDOUT)
+        proc = subprocess.Popen(node_command(params_file), env=ros_env, stdout=log,
+                                stderr=subprocess.STDOUT)
     rclpy.init()
     probe = None
     try:
@@ -391,32 +423,16 @@ def test_node_loads_the_shipped_config(ros_env):
 
     config = Path(__file__).resolve().parents[1] / 'config' / 'room_segmentation.yaml'
     values = yaml.safe_load(config.read_text())['room_segmentation_node']['ros__parameters']
-    domain = (int(ros_env['ROS_DOMAIN_ID']) + 50) % 101  # away from the session's node
-    proc = subprocess.Popen(
-        [sys.executable, '-m', 'room_segmentation.node', '--ros-args',
-         '--params-file', str(config)],
-        env=dict(ros_env, ROS_DOMAIN_ID=str(domain)), stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT, text=True)
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain)
-    try:
-        node = rclpy.create_node('config_probe', context=context)
+    with node_on_own_domain(ros_env, config, 50, 'config_probe') as (node, executor, outcome):
         client = node.create_client(GetParameters, '/room_segmentation_node/get_parameters')
         assert client.wait_for_service(timeout_sec=TIMEOUT)
         names = sorted(values)
         future = client.call_async(GetParameters.Request(names=names))
-        executor = rclpy.executors.SingleThreadedExecutor(context=context)
-        executor.add_node(node)
         executor.spin_until_future_complete(future, timeout_sec=10.0)
         for name, value in zip(names, future.result().values):
             assert rclpy.parameter.parameter_value_to_python(value) == values[name], name
-        node.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=context)
-        proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=10)
-    assert proc.returncode == 0, out
-    assert 'Traceback' not in out
+    assert outcome['returncode'] == 0, outcome['out']
+    assert 'Traceback' not in outcome['out']
 
 
 @pytest.mark.parametrize('text, message', [
@@ -429,8 +445,7 @@ def test_bad_params_file_exits_with_one_line(ros_env, tmp_path, text, message):
     params_file = tmp_path / 'bad.yaml'
     params_file.write_text(f'room_segmentation_node:\n  ros__parameters:\n    {text}\n')
     proc = subprocess.run(
-        [sys.executable, '-m', 'room_segmentation.node', '--ros-args',
-         '--params-file', str(params_file)],
+        node_command(params_file),
         env=dict(ros_env, ROS_DOMAIN_ID=str((int(ros_env['ROS_DOMAIN_ID']) + 50) % 101)),
         capture_output=True, text=True, timeout=60)
     assert proc.returncode == 1
@@ -445,18 +460,8 @@ def test_best_effort_volatile_input(ros_env, building, tmp_path):
     params_file.write_text('room_segmentation_node:\n  ros__parameters:\n'
                            "    input_qos_reliability: 'best_effort'\n"
                            "    input_qos_durability: 'volatile'\n    min_interval_s: 0.0\n")
-    domain = (int(ros_env['ROS_DOMAIN_ID']) + 25) % 101
-    proc = subprocess.Popen(
-        [sys.executable, '-m', 'room_segmentation.node', '--ros-args',
-         '--params-file', str(params_file)],
-        env=dict(ros_env, ROS_DOMAIN_ID=str(domain)), stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT, text=True)
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain)
-    try:
-        node = rclpy.create_node('best_effort_probe', context=context)
-        executor = rclpy.executors.SingleThreadedExecutor(context=context)
-        executor.add_node(node)
+    with node_on_own_domain(ros_env, params_file, 25, 'best_effort_probe') as (
+            node, executor, outcome):
         pub = node.create_publisher(PointCloud2, 'cloud_in', QoSProfile(
             depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
             durability=DurabilityPolicy.VOLATILE))
@@ -474,9 +479,4 @@ def test_best_effort_volatile_input(ros_env, building, tmp_path):
             executor.spin_once(timeout_sec=0.05)
         assert received, 'no result for a best-effort cloud'
         np.testing.assert_array_equal(read_labelled_cloud(received[0])[1], seg.labels)
-        node.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=context)
-        proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=10)
-    assert proc.returncode == 0 and 'best_effort, volatile' in out, out
+    assert outcome['returncode'] == 0 and 'best_effort, volatile' in outcome['out'], outcome['out']

@@ -18,7 +18,7 @@ distance lives on a sparse neighbourhood graph.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from functools import partial
+from functools import cache, partial
 
 import numpy as np
 from scipy import ndimage
@@ -373,9 +373,9 @@ def cluster_persistence(feat: CellFeatures, graph, params,
                        and t <= params.saddle_ratio * prev_peak[ch]
                        and prev_area[ch] >= min_cells]
                 sight_points = None
-                if sight_reps is not None:
-                    sight_points = partial(_child_sight_points, feat, sight_reps, comp,
-                                           prev_seeded, seeds, seed_reps)
+                if sight_reps is not None:  # memoised: each child's points are asked for often
+                    sight_points = cache(partial(_child_sight_points, feat, sight_reps, comp,
+                                                 prev_seeded, seeds, seed_reps))
                 sig += _distinct_views(feat, [ch for ch in children if ch not in sig
                                               and prev_area[ch] >= min_cells
                                               and prev_peak[ch] - t >= step],
@@ -390,7 +390,7 @@ def cluster_persistence(feat: CellFeatures, graph, params,
                                   for k in _seeds_inside(seeds, comp, ch)]
                     else:
                         units.append((-1, ch, int(cell_index[reps[ch]]),
-                                      *_sight_point(feat, sight_reps, ch, comp)))
+                                      *(sight_points(ch)[0] if sight_points else (-1, -1))))
                 if len(units) < 2:
                     continue
                 groups = _see_each_other(feat, units, params,
@@ -410,7 +410,7 @@ def cluster_persistence(feat: CellFeatures, graph, params,
                     seeds[in_group & (seeds < 0)] = n_seeds
                     best = max(new, key=lambda ch: prev_peak[ch])
                     seed_reps.append((int(cell_index[reps[best]]),
-                                      *_sight_point(feat, sight_reps, best, comp)))
+                                      *(sight_points(best)[0] if sight_points else (-1, -1))))
                     n_seeds += 1
                 seeded[c] = True
             np.logical_or.at(seeded, parent, prev_seeded[1:])
@@ -523,8 +523,8 @@ def _see_each_other(feat: CellFeatures, units: list[tuple], params,
     return relabel(groups)
 
 
-def _sight_point(feat: CellFeatures, sight_reps, child: int, cell_comp: np.ndarray
-                 ) -> tuple[int, int]:
+def _sight_point(feat: CellFeatures, sight_reps: np.ndarray, child: int,
+                 cell_comp: np.ndarray) -> tuple[int, int]:
     """Cell and voxel layer from which a candidate room looks at the others.
 
     The cell is the candidate's raw-PF maximum (its most open spot); the layer is the median
@@ -535,10 +535,7 @@ def _sight_point(feat: CellFeatures, sight_reps, child: int, cell_comp: np.ndarr
     Returns
     -------
     (cell, z) : tuple of int
-        (-1, -1) when line-of-sight tests are off.
     """
-    if sight_reps is None:
-        return -1, -1
     tops = feat.top_z[cell_comp == child + 1]
     covered = tops[tops < feat.busy.shape[2] - 1]
     z = int(np.median(covered if len(covered) else tops))
