@@ -52,6 +52,8 @@ room_segmentation_node:
     sight_peak_ratio: 0.8  # 'persistence' only: two peaks in sight are one room when lower / higher >= this.
     vis_split_threshold: 0.8  # 'persistence' only: a shallow peak whose D_vis to its neighbours exceeds this is a room.
     pf_cap: 1.5  # 'persistence' only: PF above this counts as this (large rooms, clutter) [m]; 0 = off.
+    passage_width: 1.2  # 'persistence' only: a dead-end passage narrower than this leading off a wider room is a room of its own (see passage_min_length) [m]; 0 = off.
+    passage_min_length: 2.0  # 'persistence' only: and when it reaches at least this far from the wider room [m].
     busy_neighbours: 10  # Each busy voxel takes the majority label of this many nearest labelled free voxels.
     busy_max_distance: 0.6  # A busy voxel farther than this from every labelled free voxel stays unlabelled [m].
     random_seed: 0  # Seed for every random choice (direction sampling, k-means initialisation).

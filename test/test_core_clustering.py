@@ -331,3 +331,96 @@ def test_persistence_a_wider_space_in_sight_stays_a_room():
     # with peaks counted alike whatever their width, plain sight joins them
     joined = cluster_cells(feat, SegmentationParams(sight_peak_ratio=0.0))
     np.testing.assert_array_equal(joined, 0)
+
+
+def room_with(extra: list[tuple[slice, slice]]) -> np.ndarray:
+    """Free cells of a 6 x 6 m room (cells 1..33) plus the ``extra`` rectangles of cells."""
+    free = np.zeros((70, 70), dtype=bool)
+    free[1:34, 1:34] = True
+    for box in extra:
+        free[box] = True
+    return free
+
+
+def passage_labels(free: np.ndarray, **kw) -> tuple[np.ndarray, np.ndarray]:
+    cells = np.argwhere(free)
+    params = SegmentationParams(**kw)
+    min_cells = int(round(params.min_room_area / S ** 2))
+    labels = _clustering.split_dead_end_passages(cells, np.zeros(len(cells), dtype=np.int64), S,
+                                                 params.passage_width,
+                                                 params.passage_min_length, min_cells)
+    return cells, labels
+
+
+def test_dead_end_passage_off_a_room_is_a_room_of_its_own():
+    # a 0.9 m wide, 4.5 m long corridor stub leaves the room's right wall
+    free = room_with([(slice(34, 59), slice(15, 20))])
+    cells, labels = passage_labels(free)
+    stub = cells[:, 0] >= 37     # (the opening keeps a disk radius of its mouth in the room)
+    assert len(np.unique(labels)) == 2
+    assert len(np.unique(labels[stub])) == 1 and labels[stub][0] != labels[cells[:, 0] < 20][0]
+    # the paper's variant and passage_width=0 leave it in the room
+    assert len(np.unique(passage_labels(free, passage_width=0.0)[1])) == 1
+
+
+@pytest.mark.parametrize('extra', [
+    [(slice(34, 40), slice(15, 20))],                           # a niche 1.1 m deep
+    [(slice(34, 59), slice(5, 10)), (slice(34, 59), slice(25, 30)),
+     (slice(54, 59), slice(10, 25))],                           # a loop back into the room
+    [(slice(34, 59), slice(10, 30))],                           # an annex 3.6 m wide
+])
+def test_niches_loops_and_wide_annexes_stay_in_the_room(extra):
+    _, labels = passage_labels(room_with(extra))
+    np.testing.assert_array_equal(labels, 0)
+
+
+def test_a_corridor_narrower_than_a_passage_stays_whole():
+    free = np.zeros((60, 8), dtype=bool)
+    free[1:59, 2:7] = True
+    _, labels = passage_labels(free)
+    np.testing.assert_array_equal(labels, 0)
+
+
+def test_cluster_cells_splits_the_stub_the_merge_tree_cannot_see():
+    free = room_with([(slice(34, 59), slice(15, 20))])
+    cells = np.argwhere(free)
+    pf = ndimage.distance_transform_edt(free, sampling=S)[free]
+    feat = CellFeatures(cells=cells, xy=(cells + 0.5) * S, pf=pf,
+                        superpixel=np.arange(len(cells)), visibility=None)
+    assert len(np.unique(cluster_cells(feat, SegmentationParams()))) == 2
+    assert len(np.unique(cluster_cells(feat, SegmentationParams(passage_width=0.0)))) == 1
+    # the paper's variant is §3.3 as written, whatever passage_width says
+    paper = SegmentationParams(clustering='paper')
+    np.testing.assert_array_equal(cluster_cells(feat, paper),
+                                  cluster_cells(feat, paper.replace(passage_width=0.0)))
+
+
+def sight_features(busy: np.ndarray) -> CellFeatures:
+    cells = np.argwhere(np.ones(busy.shape[:2], dtype=bool))
+    return CellFeatures(cells=cells, xy=(cells + 0.5) * S, pf=np.ones(len(cells)),
+                        superpixel=np.arange(len(cells)), visibility=None,
+                        top_z=np.full(len(cells), 2), busy=busy)
+
+
+def cell_at(feat: CellFeatures, i: int, j: int) -> int:
+    return int(np.flatnonzero((feat.cells[:, 0] == i) & (feat.cells[:, 1] == j))[0])
+
+
+def test_in_sight_from_beside_a_cupboard_but_not_through_a_hole_in_a_wall():
+    busy = np.zeros((20, 9, 4), dtype=bool)
+    busy[:, 0] = True                           # a row of cupboards to the ceiling at j = 0
+    feat = sight_features(busy)
+    a, b = (cell_at(feat, 1, 1), 2), (cell_at(feat, 18, 1), 2)
+    # both points stand next to the cupboards: the beam one side of the line is blocked,
+    # the beam on the open side is clear
+    assert _clustering._in_sight(feat, [a], [b], S, 20.0).all()
+    # a wall across the corridor (j = 0..8 at i = 10) with a hole one voxel wide on the line
+    wall = busy.copy()
+    wall[10, :, :] = True
+    wall[10, 1, 1:3] = False
+    assert not _clustering._in_sight(sight_features(wall), [a], [b], S, 20.0).any()
+    # an opening three voxels wide lets a beam through
+    wall[10, 1:4, 1:3] = False
+    assert _clustering._in_sight(sight_features(wall), [a], [b], S, 20.0).all()
+    # ... but not beyond visibility_range
+    assert not _clustering._in_sight(sight_features(wall), [a], [b], S, 2.0).any()

@@ -11,13 +11,14 @@ Two variants share the distance of Eq. (2) and the final growth step:
 
 Both end by growing the clusters over all interior cells along shortest Eq. (2) paths on the
 8-neighbour cell graph (multi-source Dijkstra), so labels never jump through walls, and by merging
-rooms smaller than ``min_room_area`` into their neighbour. No N x N matrix is ever built: every
+rooms smaller than ``min_room_area`` into their neighbour; the persistence variant then splits
+dead-end passages off the rooms they lead from. No N x N matrix is ever built: every
 distance lives on a sparse neighbourhood graph.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import cache, partial
 
 import numpy as np
@@ -328,103 +329,177 @@ def cluster_persistence(feat: CellFeatures, graph, params,
         Cluster per cell.
     """
     s = params.voxel_size
-    pf = feat.pf
-    i0, j0 = feat.cells.min(axis=0)
-    shape = tuple(feat.cells.max(axis=0) - (i0, j0) + 1)
-    ii, jj = feat.cells[:, 0] - i0, feat.cells[:, 1] - j0
-    image = np.full(shape, -np.inf)
-    image[ii, jj] = pf
-    raw = pf if raw_pf is None else raw_pf
-    raw_image = np.full(shape, -np.inf)
-    raw_image[ii, jj] = raw
-    cell_index = np.full(shape, -1, dtype=np.int64)
-    cell_index[ii, jj] = np.arange(len(pf))
+    image, raw_image, cell_index = _level_images(feat, raw_pf)
+    raw = feat.pf if raw_pf is None else raw_pf
+    ii, jj = _image_index(feat)
     step = s / 4.0
-    levels = np.arange(pf.max(), pf.min() - step, -step)
+    levels = np.arange(feat.pf.max(), feat.pf.min() - step, -step)
     min_cells = max(1, int(round(params.min_room_area / 4.0 / s ** 2)))
     structure = np.ones((3, 3), dtype=bool)
+    use_sight = feat.top_z is not None and feat.busy is not None and params.sight_test
 
-    seeds = np.full(len(pf), -1, dtype=np.int64)
-    seed_reps: list[tuple[int, int, int]] = []  # per seed: vis rep cell, sight cell and z
-    n_seeds = 0
-    prev_lab = None
-    prev_peak = prev_area = prev_seeded = None
+    book = _SeedBook(np.full(len(feat.pf), -1, dtype=np.int64))
+    prev = None
     for t in levels:
         lab, n = ndimage.label(image >= t, structure=structure)
         idx = np.arange(1, n + 1)
-        area = ndimage.sum_labels(np.ones(shape), lab, idx)
-        peak = ndimage.maximum(image, lab, idx)
-        seeded = np.zeros(n + 1, dtype=bool)
-        if prev_lab is not None and prev_peak is not None:
-            n_prev = len(prev_peak)
+        level = _Level(lab, ndimage.sum_labels(np.ones(image.shape), lab, idx),
+                       ndimage.maximum(image, lab, idx), np.zeros(n + 1, dtype=bool))
+        if prev is not None:
+            prev_idx = np.arange(1, len(prev.peak) + 1)
             # a representative cell of every previous component -> its parent now
-            reps = ndimage.maximum_position(image, prev_lab, np.arange(1, n_prev + 1))
+            reps = ndimage.maximum_position(image, prev.lab, prev_idx)
             sight_reps = None
-            if feat.top_z is not None and feat.busy is not None and params.sight_test:
+            if use_sight:
                 sight_reps = cell_index[tuple(np.transpose(ndimage.maximum_position(
-                    raw_image, prev_lab, np.arange(1, n_prev + 1))))]
+                    raw_image, prev.lab, prev_idx)))]
             parent = np.array([lab[r] for r in reps], dtype=np.int64)
             counts = np.bincount(parent, minlength=n + 1)
-            comp = prev_lab[ii, jj]             # previous component of every cell
+            comp = prev.lab[ii, jj]             # previous component of every cell
             for c in np.nonzero(counts >= 2)[0]:
                 children = np.nonzero(parent == c)[0]
-                sig = [ch for ch in children
-                       if prev_peak[ch] - t >= params.min_persistence
-                       and t <= params.saddle_ratio * prev_peak[ch]
-                       and prev_area[ch] >= min_cells]
                 sight_points = None
                 if sight_reps is not None:  # memoised: each child's points are asked for often
                     sight_points = cache(partial(_child_sight_points, feat, sight_reps, comp,
-                                                 prev_seeded, seeds, seed_reps))
-                sig += _distinct_views(feat, [ch for ch in children if ch not in sig
-                                              and prev_area[ch] >= min_cells
-                                              and prev_peak[ch] - t >= step],
-                                       sig, children, cell_index, reps, params, sight_points)
+                                                 prev.seeded, book.seeds, book.reps))
+                sig = _significant_children(feat, children, t, prev, min_cells, step,
+                                            cell_index, reps, params, sight_points)
                 if len(sig) < 2:
                     continue
-                # the candidates: each unseeded child, and every seed inside a seeded child
-                units = []      # (existing seed id or -1, child, vis rep cell, sight cell, z)
-                for ch in sig:
-                    if prev_seeded[ch + 1]:
-                        units += [(int(k), ch, *seed_reps[k])
-                                  for k in _seeds_inside(seeds, comp, ch)]
-                    else:
-                        units.append((-1, ch, int(cell_index[reps[ch]]),
-                                      *(sight_points(ch)[0] if sight_points else (-1, -1))))
+                units = _candidate_units(sig, prev.seeded, comp, book, cell_index, reps,
+                                         sight_points)
                 if len(units) < 2:
                     continue
-                groups = _see_each_other(feat, units, params,
-                                         None if sight_reps is None else raw)
+                groups = _see_each_other(feat, units, params, raw if use_sight else None)
                 if groups.max() == 0:
                     continue  # they all see the same space: one room narrowed, not a door
-                for g in range(int(groups.max()) + 1):
-                    members = [units[k] for k in np.nonzero(groups == g)[0]]
-                    new = [u[1] for u in members if u[0] < 0]
-                    if not new:
-                        continue
-                    old = [u[0] for u in members if u[0] >= 0]
-                    in_group = np.isin(comp, np.asarray(new) + 1)
-                    if old:     # part of a room seeded at an earlier saddle (a corridor)
-                        seeds[in_group & (seeds < 0)] = old[0]
-                        continue
-                    seeds[in_group & (seeds < 0)] = n_seeds
-                    best = max(new, key=lambda ch: prev_peak[ch])
-                    seed_reps.append((int(cell_index[reps[best]]),
-                                      *(sight_points(best)[0] if sight_points else (-1, -1))))
-                    n_seeds += 1
-                seeded[c] = True
-            np.logical_or.at(seeded, parent, prev_seeded[1:])
-        prev_lab, prev_peak, prev_area, prev_seeded = lab, peak, area, seeded
-    # components that never split are rooms on their own
-    if prev_lab is not None:
-        comp = prev_lab[ii, jj]
-        for c in range(1, len(prev_peak) + 1):
-            if not prev_seeded[c]:
-                in_comp = comp == c
-                seeds[in_comp & (seeds < 0)] = n_seeds
-                n_seeds += 1
-    grown, _ = grow_clusters(graph, seeds)
+                _seed_groups(groups, units, comp, book, prev.peak, cell_index, reps,
+                             sight_points)
+                level.seeded[c] = True
+            np.logical_or.at(level.seeded, parent, prev.seeded[1:])
+        prev = level
+    if prev is not None:    # components that never split are rooms on their own
+        comp = prev.lab[ii, jj]
+        for c in np.nonzero(~prev.seeded[1:])[0] + 1:
+            book.add(comp == c, (-1, -1, -1))
+    grown, _ = grow_clusters(graph, book.seeds)
     return grown
+
+
+@dataclass
+class _Level:
+    """Upper level set {PF >= t} of the merge tree: components, their areas and peaks.
+
+    ``seeded[c]`` tells whether component c (1-based, as ``lab``) holds a room seed.
+    """
+
+    lab: np.ndarray
+    area: np.ndarray
+    peak: np.ndarray
+    seeded: np.ndarray
+
+
+@dataclass
+class _SeedBook:
+    """Room seeds found so far: a seed id per cell, and per seed its (vis cell, sight cell, z)."""
+
+    seeds: np.ndarray
+    reps: list = field(default_factory=list)
+
+    def add(self, cells: np.ndarray, rep: tuple[int, int, int]) -> int:
+        """Make the still unseeded ``cells`` (bool mask) a new seed; return its id."""
+        k = len(self.reps)
+        self.seeds[cells & (self.seeds < 0)] = k
+        self.reps.append(rep)
+        return k
+
+
+def _image_index(feat: CellFeatures) -> tuple[np.ndarray, np.ndarray]:
+    """Position of every cell in the images of :func:`_level_images` : two (C,) int arrays."""
+    i0, j0 = feat.cells.min(axis=0)
+    return feat.cells[:, 0] - i0, feat.cells[:, 1] - j0
+
+
+def _level_images(feat: CellFeatures, raw_pf: np.ndarray | None):
+    """The PF images the merge tree is built on.
+
+    Returns
+    -------
+    image, raw_image : 2D float ndarray [m]
+        PF and raw (uncapped) PF over the cells' bounding box, -inf outside the cells.
+    cell_index : 2D int64 ndarray
+        Index of the cell at every pixel, -1 outside.
+    """
+    ii, jj = _image_index(feat)
+    shape = (int(ii.max()) + 1, int(jj.max()) + 1)
+    image = np.full(shape, -np.inf)
+    image[ii, jj] = feat.pf
+    raw_image = np.full(shape, -np.inf)
+    raw_image[ii, jj] = feat.pf if raw_pf is None else raw_pf
+    cell_index = np.full(shape, -1, dtype=np.int64)
+    cell_index[ii, jj] = np.arange(len(feat.pf))
+    return image, raw_image, cell_index
+
+
+def _significant_children(feat: CellFeatures, children: np.ndarray, t: float, prev: _Level,
+                          min_cells: int, step: float, cell_index: np.ndarray, reps, params,
+                          sight_points) -> list[int]:
+    """Children (0-based previous components) meeting at level ``t`` that may be rooms.
+
+    A child is significant when its peak exceeds the saddle ``t`` by ``min_persistence``, the
+    saddle is below ``saddle_ratio`` times its peak and it covers ``min_cells``; shallower
+    children of that size are promoted by :func:`_distinct_views`.
+    """
+    peak, area = prev.peak, prev.area
+    sig = [ch for ch in children
+           if peak[ch] - t >= params.min_persistence and t <= params.saddle_ratio * peak[ch]
+           and area[ch] >= min_cells]
+    weak = [ch for ch in children
+            if ch not in sig and area[ch] >= min_cells and peak[ch] - t >= step]
+    return sig + _distinct_views(feat, weak, sig, children, cell_index, reps, params,
+                                 sight_points)
+
+
+def _candidate_units(sig: list[int], seeded: np.ndarray, comp: np.ndarray, book: _SeedBook,
+                     cell_index: np.ndarray, reps, sight_points) -> list[tuple]:
+    """The candidate rooms of a merge: each unseeded child, and every seed inside a seeded one.
+
+    Returns
+    -------
+    list of tuple
+        ``(existing seed id or -1, child, vis rep cell, sight cell, sight z)`` per candidate.
+    """
+    units = []
+    for ch in sig:
+        if seeded[ch + 1]:
+            units += [(int(k), ch, *book.reps[k]) for k in _seeds_inside(book.seeds, comp, ch)]
+        else:
+            units.append((-1, ch, int(cell_index[reps[ch]]),
+                          *(sight_points(ch)[0] if sight_points else (-1, -1))))
+    return units
+
+
+def _seed_groups(groups: np.ndarray, units: list[tuple], comp: np.ndarray, book: _SeedBook,
+                 peak: np.ndarray, cell_index: np.ndarray, reps, sight_points) -> None:
+    """Seed one room per group of candidates that holds a new child.
+
+    The new children's cells (just above the saddle) join the seed already in their group (the
+    next stretch of a corridor seeded at an earlier saddle), or become a new seed represented
+    by the highest of them.
+    """
+    for g in range(int(groups.max()) + 1):
+        members = [units[k] for k in np.nonzero(groups == g)[0]]
+        new = [u[1] for u in members if u[0] < 0]
+        if not new:
+            continue
+        old = [u[0] for u in members if u[0] >= 0]
+        in_group = np.isin(comp, np.asarray(new) + 1)
+        if old:
+            book.seeds[in_group & (book.seeds < 0)] = old[0]
+            continue
+        best = max(new, key=lambda ch: peak[ch])
+        book.add(in_group, (int(cell_index[reps[best]]),
+                            *(sight_points(best)[0] if sight_points else (-1, -1))))
 
 
 def _distinct_views(feat: CellFeatures, weak: list[int], strong: list[int],
@@ -588,13 +663,19 @@ def _in_sight(feat: CellFeatures, a: np.ndarray, b: np.ndarray, voxel_size: floa
     length = np.linalg.norm(d, axis=1)
     side = np.column_stack([-d[:, 1], d[:, 0]]) / np.maximum(length, 1e-9)[:, None]
     starts, ends = [], []
-    for shift in (-1.0, 0.0, 1.0):
+    shifts = (-2.0, -1.0, 0.0, 1.0, 2.0)
+    for shift in shifts:
         for dz in (0, -1):
             starts.append(np.column_stack([np.rint(src + shift * side), z + dz]))
             ends.append(np.column_stack([np.rint(dst + shift * side), z + dz]))
     starts = np.clip(np.concatenate(starts).astype(np.int64), 0, shape - 1)
     ends = np.clip(np.concatenate(ends).astype(np.int64), 0, shape - 1)
-    clear = segments_clear(feat.busy, starts, ends).reshape(6, len(a)).all(axis=0)
+    line_clear = segments_clear(feat.busy, starts, ends).reshape(len(shifts), 2, len(a))
+    line_clear = line_clear.all(axis=1)             # both layers, per lateral shift
+    # a beam three lines wide that holds the centre line: shifts (-2..0), (-1..1) or (0..2)
+    clear = np.zeros(len(a), dtype=bool)
+    for lo in range(3):
+        clear |= line_clear[lo:lo + 3].all(axis=0)
     return clear & (length * voxel_size <= max_range)
 
 
@@ -626,4 +707,86 @@ def cluster_cells(feat: CellFeatures, params) -> np.ndarray:
         orphan = labels < 0
         labels[orphan] = comp[orphan] + labels.max() + 1
     min_cells = max(1, int(round(params.min_room_area / params.voxel_size ** 2)))
-    return merge_small_clusters(graph, labels, min_cells)
+    labels = merge_small_clusters(graph, labels, min_cells)
+    if params.clustering != 'paper' and params.passage_width > 0:
+        labels = split_dead_end_passages(feat.cells, labels, params.voxel_size,
+                                         params.passage_width, params.passage_min_length,
+                                         min_cells)
+    return labels
+
+
+def _disk(radius: int) -> np.ndarray:
+    """Disk structuring element of ``radius`` cells : (2r+1, 2r+1) bool."""
+    y, x = np.mgrid[-radius:radius + 1, -radius:radius + 1]
+    return x * x + y * y <= radius * radius + 0.25
+
+
+def split_dead_end_passages(cells: np.ndarray, labels: np.ndarray, voxel_size: float,
+                            width: float, min_length: float, min_cells: int) -> np.ndarray:
+    """Make each long dead-end passage narrower than ``width`` leading off a room its own room.
+
+    A corridor stub as narrow as a door has no PF maximum of its own: its PF is a plateau at
+    its half width that rises monotonically into the room it leaves, so the merge tree never
+    sees it born and the growth hands it to that room. Per room, a binary opening with a disk
+    of diameter ``width`` keeps the room's wide *core*; each connected narrow remainder that
+    touches the core in exactly one place (a dead end: a strip beside a cupboard touches it
+    along its length or at both ends) and reaches at least ``min_length`` from that contact
+    becomes a new room. Whole rooms narrower than ``width`` (corridors) are left as they are.
+
+    Parameters
+    ----------
+    cells : (C, 2) int64
+        Cell indices (i, j).
+    labels : (C,) int64
+        Room per cell, 0..K-1 (-1 allowed).
+    voxel_size : float [m]
+        Cell edge.
+    width : float [m]
+        Passages narrower than this are candidates.
+    min_length : float [m]
+        Least Euclidean distance from the contact the passage must reach.
+    min_cells : int
+        Least cells of a passage (``min_room_area``).
+
+    Returns
+    -------
+    (C,) int64 ndarray
+        Labels with the passages numbered K, K+1, ...
+    """
+    out = labels.copy()
+    ok = labels >= 0
+    if not ok.any():
+        return out
+    radius = max(1, int(width / 2.0 / voxel_size))
+    pad = radius + 2
+    i0, j0 = cells.min(axis=0) - pad
+    ii, jj = cells[:, 0] - i0, cells[:, 1] - j0
+    image = np.full(tuple(cells.max(axis=0) - (i0, j0) + pad + 1), -1, dtype=np.int64)
+    image[ii[ok], jj[ok]] = labels[ok]
+    disk = _disk(radius)
+    eight = np.ones((3, 3), dtype=bool)
+    next_label = int(labels.max()) + 1
+    for room, box in enumerate(ndimage.find_objects(image + 1)):
+        if box is None:
+            continue
+        box = tuple(slice(max(0, b.start - pad), b.stop + pad) for b in box)
+        room_mask = image[box] == room
+        core = ndimage.binary_opening(room_mask, structure=disk)
+        if not core.any():
+            continue
+        parts, n_parts = ndimage.label(room_mask & ~core, structure=eight)
+        for k in range(1, n_parts + 1):
+            part = parts == k
+            if part.sum() < min_cells:
+                continue
+            contact = ndimage.binary_dilation(part, structure=eight) & core
+            if ndimage.label(contact, structure=eight)[1] != 1:
+                continue
+            reach = ndimage.distance_transform_edt(~contact)[part].max() * voxel_size
+            if reach < min_length:
+                continue
+            inside = np.zeros(image.shape, dtype=bool)
+            inside[box] = part
+            out[inside[ii, jj] & ok] = next_label
+            next_label += 1
+    return out

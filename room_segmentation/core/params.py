@@ -126,6 +126,8 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     'sight_test': Boolean(),
     'sight_peak_ratio': Interval(float, 0.0, 1.0),
     'pf_cap': Interval(float, 0.0, None),
+    'passage_width': Interval(float, 0.0, 10.0),
+    'passage_min_length': Interval(float, 0.0, None),
     'vis_split_threshold': Interval(float, 0.0, 1.0),
     # 3.4 back to 3D
     'busy_neighbours': Interval(int, 1, 100),
@@ -236,6 +238,11 @@ class SegmentationParams:
     """'persistence' only: a shallow peak whose D_vis to its neighbours exceeds this is a room."""
     pf_cap: float = 1.5
     """'persistence' only: PF above this counts as this (large rooms, clutter) [m]; 0 = off."""
+    passage_width: float = 1.2
+    """'persistence' only: a dead-end passage narrower than this leading off a wider room is a
+    room of its own (see passage_min_length) [m]; 0 = off."""
+    passage_min_length: float = 2.0
+    """'persistence' only: and when it reaches at least this far from the wider room [m]."""
 
     # --- §3.4 back to 3D --------------------------------------------------------------------
     busy_neighbours: int = 10
