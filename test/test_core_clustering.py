@@ -368,8 +368,9 @@ def test_dead_end_passage_off_a_room_is_a_room_of_its_own():
     [(slice(34, 59), slice(5, 10)), (slice(34, 59), slice(25, 30)),
      (slice(54, 59), slice(10, 25))],                           # a loop back into the room
     [(slice(34, 59), slice(10, 30))],                           # an annex 3.6 m wide
+    [(slice(34, 59), slice(15, 17))],                           # a cavity 0.36 m wide
 ])
-def test_niches_loops_and_wide_annexes_stay_in_the_room(extra):
+def test_niches_loops_cavities_and_wide_annexes_stay_in_the_room(extra):
     _, labels = passage_labels(room_with(extra))
     np.testing.assert_array_equal(labels, 0)
 
@@ -377,6 +378,14 @@ def test_niches_loops_and_wide_annexes_stay_in_the_room(extra):
 def test_a_corridor_narrower_than_a_passage_stays_whole():
     free = np.zeros((60, 8), dtype=bool)
     free[1:59, 2:7] = True
+    _, labels = passage_labels(free)
+    np.testing.assert_array_equal(labels, 0)
+
+
+def test_a_corridor_that_widens_at_one_end_stays_whole():
+    free = np.zeros((60, 14), dtype=bool)
+    free[1:59, 4:9] = True                      # 10.4 m x 0.9 m
+    free[1:10, 1:12] = True                     # a 1.6 m x 2 m junction at its end
     _, labels = passage_labels(free)
     np.testing.assert_array_equal(labels, 0)
 

@@ -727,11 +727,15 @@ def split_dead_end_passages(cells: np.ndarray, labels: np.ndarray, voxel_size: f
 
     A corridor stub as narrow as a door has no PF maximum of its own: its PF is a plateau at
     its half width that rises monotonically into the room it leaves, so the merge tree never
-    sees it born and the growth hands it to that room. Per room, a binary opening with a disk
-    of diameter ``width`` keeps the room's wide *core*; each connected narrow remainder that
-    touches the core in exactly one place (a dead end: a strip beside a cupboard touches it
-    along its length or at both ends) and reaches at least ``min_length`` from that contact
-    becomes a new room. Whole rooms narrower than ``width`` (corridors) are left as they are.
+    sees it born and the growth hands it to that room. A binary opening of all interior cells
+    with a disk of diameter ``width`` keeps the wide space; a room's *core* is its part of it.
+    Each connected narrow remainder of a room, at least half as wide as ``width`` (one can walk
+    it: not the cavity between the faces of a thick wall), that touches its core in exactly one
+    place (a dead end: a strip beside a cupboard touches it along its length or at both ends, a
+    door the cores of two rooms), reaches at least ``min_length`` from that contact and is not
+    larger than the core becomes a new room. Rooms with no wide part (corridors), or whose wide
+    part is a junction smaller than the passage (a corridor that widens at one end), are left as
+    they are.
 
     Parameters
     ----------
@@ -763,7 +767,14 @@ def split_dead_end_passages(cells: np.ndarray, labels: np.ndarray, voxel_size: f
     ii, jj = cells[:, 0] - i0, cells[:, 1] - j0
     image = np.full(tuple(cells.max(axis=0) - (i0, j0) + pad + 1), -1, dtype=np.int64)
     image[ii[ok], jj[ok]] = labels[ok]
-    disk = _disk(radius)
+    free = np.zeros(image.shape, dtype=bool)
+    free[ii, jj] = True
+    # the wide space, judged against the walls (all interior cells), not against the room's
+    # own boundary: a sliver of corridor that a room's growth took is not a passage
+    wide = ndimage.binary_opening(free, structure=_disk(radius))
+    # and one must walk it: a passage at least half as wide as ``width`` (not the cavity
+    # between the two faces of a thick wall)
+    walkable = ndimage.binary_opening(free, structure=_disk(max(1, int(width / 4.0 / voxel_size))))
     eight = np.ones((3, 3), dtype=bool)
     next_label = int(labels.max()) + 1
     for room, box in enumerate(ndimage.find_objects(image + 1)):
@@ -771,18 +782,19 @@ def split_dead_end_passages(cells: np.ndarray, labels: np.ndarray, voxel_size: f
             continue
         box = tuple(slice(max(0, b.start - pad), b.stop + pad) for b in box)
         room_mask = image[box] == room
-        core = ndimage.binary_opening(room_mask, structure=disk)
+        core = room_mask & wide[box]
         if not core.any():
             continue
         parts, n_parts = ndimage.label(room_mask & ~core, structure=eight)
         for k in range(1, n_parts + 1):
             part = parts == k
-            if part.sum() < min_cells:
-                continue
+            walk = part & walkable[box]
+            if walk.sum() < min_cells or part.sum() > core.sum():
+                continue    # too small, or the stretch of a corridor beyond a wider junction
             contact = ndimage.binary_dilation(part, structure=eight) & core
             if ndimage.label(contact, structure=eight)[1] != 1:
                 continue
-            reach = ndimage.distance_transform_edt(~contact)[part].max() * voxel_size
+            reach = ndimage.distance_transform_edt(~contact)[walk].max() * voxel_size
             if reach < min_length:
                 continue
             inside = np.zeros(image.shape, dtype=bool)
