@@ -431,5 +431,26 @@ def test_in_sight_from_beside_a_cupboard_but_not_through_a_hole_in_a_wall():
     # an opening three voxels wide lets a beam through
     wall[10, 1:4, 1:3] = False
     assert _clustering._in_sight(sight_features(wall), [a], [b], S, 20.0).all()
-    # ... but not beyond visibility_range
+    # ... with no range limit by default, and none beyond a range when one is given
+    assert _clustering._in_sight(sight_features(wall), [a], [b], S).all()
     assert not _clustering._in_sight(sight_features(wall), [a], [b], S, 2.0).any()
+
+
+def test_persistence_joins_corridor_stretches_farther_apart_than_visibility_range():
+    # a straight corridor 1.8 m wide and 72 m long, narrowed at mid-length by two cupboards
+    # to the ceiling (full-height bumps in its PF), seen end to end under the ceiling
+    n_len, nz = 400, 12
+    free2d = np.zeros((n_len + 2, 12), dtype=bool)
+    free2d[1:n_len + 1, 1:11] = True
+    free2d[n_len // 2 - 2:n_len // 2 + 2, 1:3] = False
+    free2d[n_len // 2 - 2:n_len // 2 + 2, 9:11] = False
+    busy = np.ones(free2d.shape + (nz,), dtype=bool)
+    busy[free2d, 1:nz - 1] = False
+    cells = np.argwhere(free2d)
+    pf = ndimage.distance_transform_edt(free2d, sampling=S)[free2d]
+    feat = CellFeatures(cells=cells, xy=(cells + 0.5) * S, pf=pf,
+                        superpixel=np.arange(len(cells)), visibility=None,
+                        top_z=np.full(len(cells), nz - 2), busy=busy)
+    params = SegmentationParams(saddle_ratio=0.95, min_persistence=0.1)
+    np.testing.assert_array_equal(cluster_cells(feat, params), 0)
+    assert len(np.unique(cluster_cells(feat, params.replace(sight_test=False)))) == 2

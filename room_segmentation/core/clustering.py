@@ -542,8 +542,7 @@ def _distinct_views(feat: CellFeatures, weak: list[int], strong: list[int],
             theirs = [p for o in others for p in sight_points(o)]
             pairs = [(m, q) for m in mine for q in theirs]
             if pairs and _in_sight(feat, np.asarray([m for m, _ in pairs]),
-                                   np.asarray([q for _, q in pairs]), params.voxel_size,
-                                   params.visibility_range).any():
+                                   np.asarray([q for _, q in pairs]), params.voxel_size).any():
                 continue
         promoted.append(ch)
     return promoted
@@ -591,8 +590,7 @@ def _see_each_other(feat: CellFeatures, units: list[tuple], params,
                                                                                     peak[b])
         test = alike & ~close
         if test.any():
-            close[test] = _in_sight(feat, sight[a[test]], sight[b[test]], params.voxel_size,
-                                    params.visibility_range)
+            close[test] = _in_sight(feat, sight[a[test]], sight[b[test]], params.voxel_size)
     graph = symmetric_graph(n, a[close], b[close], np.ones(int(close.sum())))
     _, groups = csgraph.connected_components(graph, directed=False)
     return relabel(groups)
@@ -631,21 +629,25 @@ def _seeds_inside(seeds: np.ndarray, comp: np.ndarray, child: int) -> np.ndarray
 
 
 def _in_sight(feat: CellFeatures, a: np.ndarray, b: np.ndarray, voxel_size: float,
-              max_range: float) -> np.ndarray:
+              max_range: float = np.inf) -> np.ndarray:
     """Whether sight points a[k] and b[k] see each other under the ceiling (§3.2).
 
     A scanned wall has holes (voxels no point fell in), and one sight line through such a hole
-    would join two rooms. The test therefore needs a beam of six parallel lines to be clear:
-    the line between the two cells and the lines shifted one voxel to either side, each at the
-    lower of the two layers and one layer below it. An opening wide enough to walk through
-    passes them all; a lintel stops them all.
+    would join two rooms. The test therefore needs a beam three lines wide to be clear, each
+    line at the lower of the two layers and one layer below it: the line between the two cells
+    and its neighbours one voxel to either side, or the line and the two next to it on one side
+    (so a cell next to a cupboard can look past it). An opening wide enough to walk through
+    passes a beam; a lintel stops every one. Sight has no range limit by default: the far end
+    of a straight 40 m corridor is in plain sight.
 
     Parameters
     ----------
     feat : CellFeatures
     a, b : (M, 2) int ndarray
         (cell, z) per candidate (see :func:`_sight_point`).
-    voxel_size, max_range : float [m]
+    voxel_size : float [m]
+    max_range : float [m]
+        Pairs farther apart are not in sight.
 
     Returns
     -------
