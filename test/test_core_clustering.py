@@ -56,6 +56,23 @@ def two_squares(n: int, gap: int) -> tuple[np.ndarray, int]:
     return free, lo
 
 
+def mask_features(free: np.ndarray, nz: int | None = None) -> CellFeatures:
+    """CellFeatures of the free cells of a 2D mask; the PF is the 2D distance [m] to the walls.
+
+    With ``nz``, also a 3D busy grid of ``nz`` layers (floor, ceiling, walls up to the ceiling)
+    and every cell's top free voxel just under the ceiling, for the line-of-sight test.
+    """
+    cells = np.argwhere(free)
+    pf = ndimage.distance_transform_edt(free, sampling=S)[free]
+    extra = {}
+    if nz is not None:
+        busy = np.ones(free.shape + (nz,), dtype=bool)
+        busy[free, 1:nz - 1] = False
+        extra = {'top_z': np.full(len(cells), nz - 2), 'busy': busy}
+    return CellFeatures(cells=cells, xy=(cells + 0.5) * S, pf=pf,
+                        superpixel=np.arange(len(cells)), visibility=None, **extra)
+
+
 def two_room_features(n=20, door=5, visibility=False):
     """Cells of two n x n rooms side by side, joined through the dividing wall by a door.
 
@@ -109,10 +126,7 @@ def test_cluster_cells_paper_two_rooms_split_at_the_door(visibility):
 def test_cluster_cells_one_room_is_one_cluster(clustering):
     free = np.zeros((22, 16), dtype=bool)
     free[1:21, 1:15] = True
-    cells = np.argwhere(free)
-    pf = ndimage.distance_transform_edt(free, sampling=S)[free]
-    feat = CellFeatures(cells=cells, xy=(cells + 0.5) * S, pf=pf,
-                        superpixel=np.arange(len(cells)), visibility=None)
+    feat = mask_features(free)
     labels = cluster_cells(feat, SegmentationParams(clustering=clustering))
     np.testing.assert_array_equal(labels, 0)
 
@@ -122,12 +136,9 @@ def test_cluster_cells_separate_islands_are_separate_rooms(clustering):
     free = np.zeros((30, 14), dtype=bool)
     free[1:13, 1:13] = True
     free[16:29, 1:13] = True
-    cells = np.argwhere(free)
-    pf = ndimage.distance_transform_edt(free, sampling=S)[free]
-    feat = CellFeatures(cells=cells, xy=(cells + 0.5) * S, pf=pf,
-                        superpixel=np.arange(len(cells)), visibility=None)
+    feat = mask_features(free)
     labels = cluster_cells(feat, SegmentationParams(clustering=clustering))
-    room = (cells[:, 0] > 14).astype(int)
+    room = (feat.cells[:, 0] > 14).astype(int)
     assert_split_at_the_door(labels, room)
 
 
@@ -318,13 +329,8 @@ def test_persistence_a_wider_space_in_sight_stays_a_room():
     free2d[1:13, 11:21] = True                 # the corridor end, 12 x 10 cells
     free2d[14:44 - 1, 1:31] = True             # the room, 29 x 30 cells
     free2d[13, 16 - gap // 2:16 - gap // 2 + gap] = True
-    busy = np.ones(free2d.shape + (nz,), dtype=bool)
-    busy[free2d, 1:nz - 1] = False
-    cells = np.argwhere(free2d)
-    pf = ndimage.distance_transform_edt(free2d, sampling=S)[free2d]
-    feat = CellFeatures(cells=cells, xy=(cells + 0.5) * S, pf=pf,
-                        superpixel=np.arange(len(cells)), visibility=None,
-                        top_z=np.full(len(cells), nz - 2), busy=busy)
+    feat = mask_features(free2d, nz)
+    cells = feat.cells
     half = np.where(cells[:, 0] < 13, 0, 1)
     half[cells[:, 0] == 13] = -1
     assert_split_at_the_door(cluster_cells(feat, SegmentationParams()), half)
@@ -391,11 +397,7 @@ def test_a_corridor_that_widens_at_one_end_stays_whole():
 
 
 def test_cluster_cells_splits_the_stub_the_merge_tree_cannot_see():
-    free = room_with([(slice(34, 59), slice(15, 20))])
-    cells = np.argwhere(free)
-    pf = ndimage.distance_transform_edt(free, sampling=S)[free]
-    feat = CellFeatures(cells=cells, xy=(cells + 0.5) * S, pf=pf,
-                        superpixel=np.arange(len(cells)), visibility=None)
+    feat = mask_features(room_with([(slice(34, 59), slice(15, 20))]))
     assert len(np.unique(cluster_cells(feat, SegmentationParams()))) == 2
     assert len(np.unique(cluster_cells(feat, SegmentationParams(passage_width=0.0)))) == 1
     # the paper's variant is §3.3 as written, whatever passage_width says
@@ -444,13 +446,7 @@ def test_persistence_joins_corridor_stretches_farther_apart_than_visibility_rang
     free2d[1:n_len + 1, 1:11] = True
     free2d[n_len // 2 - 2:n_len // 2 + 2, 1:3] = False
     free2d[n_len // 2 - 2:n_len // 2 + 2, 9:11] = False
-    busy = np.ones(free2d.shape + (nz,), dtype=bool)
-    busy[free2d, 1:nz - 1] = False
-    cells = np.argwhere(free2d)
-    pf = ndimage.distance_transform_edt(free2d, sampling=S)[free2d]
-    feat = CellFeatures(cells=cells, xy=(cells + 0.5) * S, pf=pf,
-                        superpixel=np.arange(len(cells)), visibility=None,
-                        top_z=np.full(len(cells), nz - 2), busy=busy)
+    feat = mask_features(free2d, nz)
     params = SegmentationParams(saddle_ratio=0.95, min_persistence=0.1)
     np.testing.assert_array_equal(cluster_cells(feat, params), 0)
     assert len(np.unique(cluster_cells(feat, params.replace(sight_test=False)))) == 2

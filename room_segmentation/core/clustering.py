@@ -769,8 +769,9 @@ def split_dead_end_passages(cells: np.ndarray, labels: np.ndarray, voxel_size: f
     ii, jj = cells[:, 0] - i0, cells[:, 1] - j0
     image = np.full(tuple(cells.max(axis=0) - (i0, j0) + pad + 1), -1, dtype=np.int64)
     image[ii[ok], jj[ok]] = labels[ok]
-    free = np.zeros(image.shape, dtype=bool)
-    free[ii, jj] = True
+    cell_at = np.full(image.shape, -1, dtype=np.int64)
+    cell_at[ii, jj] = np.arange(len(cells))
+    free = cell_at >= 0
     # the wide space, judged against the walls (all interior cells), not against the room's
     # own boundary: a sliver of corridor that a room's growth took is not a passage
     wide = ndimage.binary_opening(free, structure=_disk(radius))
@@ -799,8 +800,6 @@ def split_dead_end_passages(cells: np.ndarray, labels: np.ndarray, voxel_size: f
             reach = ndimage.distance_transform_edt(~contact)[walk].max() * voxel_size
             if reach < min_length:
                 continue
-            inside = np.zeros(image.shape, dtype=bool)
-            inside[box] = part
-            out[inside[ii, jj] & ok] = next_label
+            out[cell_at[box][part]] = next_label    # the part's cells are the room's
             next_label += 1
     return out
