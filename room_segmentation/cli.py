@@ -107,6 +107,9 @@ def _add_segment_parser(subparsers) -> None:
                    help='vertical axis of the input (default z); y-up input is rotated to z-up')
     p.add_argument('--voxel-size', metavar='M', type=float,
                    help='voxel edge length [m] (overrides the parameter file)')
+    p.add_argument('--storey', metavar='K', type=int,
+                   help='segment storey K (0 = lowest) of a multi-storey cloud (overrides the '
+                        'parameter file)')
     p.add_argument('-q', '--quiet', action='store_true', help='no progress messages on stderr')
     p.set_defaults(handler=_run_segment)
 
@@ -189,6 +192,8 @@ def _load_params(args: argparse.Namespace):
                   else SegmentationParams())
         if args.voxel_size is not None:
             params = params.replace(voxel_size=args.voxel_size)
+        if args.storey is not None:
+            params = params.replace(storey=args.storey)
     except ValueError as exc:
         raise CliError(exc, code=2) from None
     return params

@@ -92,6 +92,8 @@ def test_bad_input_exit_1(folder, name, content, fragment):
     (['--voxel-size', '-1'], None, 'voxel_size must be a number in (0.01, 5]'),
     (['--voxel-size', 'abc'], None, "invalid float value: 'abc'"),
     (['--up', 'x'], None, "invalid choice: 'x'"),
+    (['--storey', '-2'], None, 'storey must be an integer in [-1, 1000]'),
+    (['--storey', 'one'], None, "invalid int value: 'one'"),
     (['--config', 'p.yaml'], 'voxel_size: [0.2,\n', 'is not valid YAML'),
     (['--config', 'p.yaml'], 'no_such_param: 3\n', 'unknown parameter(s): no_such_param'),
     (['--config', 'p.yaml'], 'room_segmentation:\n  ros__parameters:\n    w_pf: -2\n',
@@ -150,7 +152,7 @@ def test_version_and_help(tmp_path):
     result = _run(['segment', '--help'], tmp_path)
     assert result.returncode == 0
     for option in ('--output', '--labels', '--pf-map', '--room-map', '--report', '--config',
-                   '--up', '--voxel-size', '--quiet'):
+                   '--up', '--voxel-size', '--storey', '--quiet'):
         assert option in result.stdout
     result = _run(['--help'], tmp_path)
     for command in ('segment', 'bag', 'replay', 'evaluate', 'benchmark'):

@@ -171,3 +171,27 @@ def test_quiet_suppresses_progress(building, tmp_path):
 def test_report_json_is_strict():
     report = {'rooms': [{'centroid': [float('nan'), 1.0, float('inf')]}], 'n': 2}
     assert cli._json_safe(report) == {'rooms': [{'centroid': [None, 1.0, None]}], 'n': 2}
+
+
+@pytest.mark.slow
+def test_two_storey_building_is_refused_then_segmented_storey_by_storey(tmp_path):
+    points, gt = two_room_building(seed=3)
+    n = len(points)
+    stacked = np.vstack([points, points + [0.0, 0.0, 2.9]])      # a 0.3 m slab
+    write_ply(tmp_path / 'building.ply', stacked, double=True)
+    result = _segment(tmp_path, '--quiet')
+    lines = result.stderr.splitlines()
+    assert result.returncode == 1 and len(lines) == 1, result.stderr
+    assert 'holds 2 storeys' in lines[0] and '--storey K' in lines[0]
+    assert 'Traceback' not in result.stderr and not os.listdir(tmp_path / 'out')
+    for k in (0, 1):
+        result = _segment(tmp_path, '--quiet', '--storey', str(k))
+        assert result.returncode == 0, result.stderr
+        labels = np.load(tmp_path / 'out' / 'labels.npy')
+        mine, other = (slice(0, n), slice(n, None)) if k == 0 else (slice(n, None), slice(0, n))
+        assert (labels[other] == -1).all()
+        keep = labels[mine] >= 0
+        assert keep.mean() > 0.9
+        assert adjusted_rand_score(gt[keep], labels[mine][keep]) > 0.9
+        report = json.loads((tmp_path / 'out' / 'report.json').read_text())
+        assert report['params']['storey'] == k and len(report['rooms']) == 2

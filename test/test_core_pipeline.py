@@ -56,10 +56,26 @@ def test_wrong_shape_or_dtype(bad):
     assert 'points must be' in one_line_error(bad)
 
 
-def test_far_outlier():
+def test_far_outliers_are_left_unlabelled():
     points, _ = two_room_cloud(seed=0, step=0.2)
-    points = np.vstack([points, [[3000.0, 3000.0, 3000.0]]])
-    assert 'max_voxels' in one_line_error(points)
+    clean = segment_rooms(points, PERSISTENCE)
+    rng = np.random.default_rng(2)
+    strays = np.vstack([[[3000.0, 3000.0, 3000.0]], rng.uniform(-300, 300, (20, 3)) + 500])
+    seg = segment_rooms(np.vstack([points, strays]), PERSISTENCE)
+    assert (seg.labels[len(points):] == -1).all()
+    np.testing.assert_array_equal(seg.labels[:len(points)], clean.labels)
+
+
+def test_grid_too_large():
+    points, _ = two_room_cloud(seed=0, step=0.2)
+    message = one_line_error(points, SegmentationParams(max_voxels=1000))
+    assert 'max_voxels=1000' in message and 'voxel_size' in message
+
+
+def test_cloud_in_millimetres():
+    points, _ = two_room_cloud(seed=0, step=0.2)
+    message = one_line_error(points * 1000.0)
+    assert 'max_voxels' in message and 'millimetres' in message
 
 
 def test_no_enclosed_volume():

@@ -85,6 +85,11 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     'voxel_size': Interval(float, 0.01, 5.0, closed_low=False),
     'min_points': Interval(int, 1, None),
     'max_voxels': Interval(int, 1000, None),
+    'outlier_gap': Interval(float, 0.0, None),
+    'outlier_min_fraction': Interval(float, 0.0, 1.0, closed_high=False),
+    'storey': Interval(int, -1, 1000),
+    'storey_min_height': Interval(float, 0.5, 20.0),
+    'storey_min_share': Interval(float, 0.0, 1.0, closed_low=False),
     # 3.1 vertical morphology
     'morphology_max_run': Interval(int, 0, None),
     # 3.1 dominant directions (Mixture of Manhattan Frames)
@@ -153,6 +158,19 @@ class SegmentationParams:
     """Fewest finite input points accepted."""
     max_voxels: int = 200_000_000
     """Largest voxel grid accepted (a guard against a stray far-away point) [voxels]."""
+    outlier_gap: float = 2.0
+    """Point clusters separated from the rest by at least this much empty space and holding
+    fewer than outlier_min_fraction of the points are outliers (label -1) [m]; 0 = keep all."""
+    outlier_min_fraction: float = 0.01
+    """Smallest share of the points a cluster needs to be kept (see outlier_gap)."""
+    storey: int = -1
+    """Storey to segment, 0 = lowest; -1 = the cloud must be a single storey (a multi-storey
+    cloud is refused with its floor heights, since §3.1 would join the storeys)."""
+    storey_min_height: float = 1.8
+    """Least floor-to-ceiling clear height of a storey [m]."""
+    storey_min_share: float = 0.2
+    """A level is another storey's floor when room-high free space stacked over room-high
+    free space starts there in at least this share of the footprint's stacks."""
 
     # --- §3.1 vertical morphology -----------------------------------------------------------
     morphology_max_run: int = 0

@@ -17,6 +17,7 @@ from . import (
     interior,
     labeling,
     potential_field,
+    storeys,
     visibility,
     voxel_grid,
 )
@@ -97,6 +98,13 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
         if len(pts) == 0:
             raise SegmentationError('the cloud has no finite points'
                                     if len(keep) else 'the cloud is empty')
+        body = voxel_grid.main_body(pts, params.outlier_gap, params.outlier_min_fraction)
+        if not body.all():
+            keep[np.flatnonzero(keep)[~body]] = False
+            pts = pts[body]
+            if progress is not None:
+                progress(f'{int((~body).sum())} outlier points far from the main body are '
+                         f'left unlabelled')
         if len(pts) < params.min_points:
             raise SegmentationError(f'the cloud has {len(pts)} finite points; at least '
                                     f'min_points={params.min_points} are needed')
@@ -106,6 +114,12 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
                                     'some axis, so no room volume can be enclosed')
         point_voxel = voxel_grid.voxel_indices(grid, pts)
         occupied = voxel_grid.occupancy(grid, point_voxel)
+        found = storeys.find_storeys(pts, occupied, float(grid.origin[2]), s,
+                                     params.storey_min_height, params.storey_min_share)
+        if found.count > 1 or params.storey > 0:
+            pts, keep, grid, point_voxel, occupied = _one_storey(pts, keep, found, params)
+            if progress is not None:
+                progress(f'storey {params.storey} of {found.count}: {len(pts)} points')
 
     with prof.stage('vertical_morphology'):
         busy = free_space.vertical_morphology(occupied, params.morphology_max_run)
@@ -166,6 +180,30 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
     return Segmentation(labels=labels, grid=grid, pf_map=pf_map, room_map=room_map,
                         rooms=rooms, dominant_directions=dom, interior_mask=interior_mask,
                         busy=busy, potential_field=pf3d, stages=prof.stages, params=params)
+
+
+def _one_storey(pts, keep, found, params):
+    """Crop the cloud to storey ``params.storey`` of ``found`` and voxelize it again."""
+    floors = ', '.join(f'{z:.2f}' for z in found.floors)
+    if params.storey < 0:
+        raise SegmentationError(
+            f'the cloud holds {found.count} storeys (floors at z = {floors} m) and is '
+            f'segmented one storey at a time: set storey to 0..{found.count - 1} '
+            f'(CLI: --storey K)')
+    if params.storey >= found.count:
+        raise SegmentationError(
+            f'storey={params.storey} was asked for, but the cloud holds {found.count} '
+            f'storey(s) (floors at z = {floors} m)')
+    inside = found.index_of(pts[:, 2]) == params.storey
+    keep = keep.copy()
+    keep[np.flatnonzero(keep)[~inside]] = False
+    pts = pts[inside]
+    if len(pts) < params.min_points:
+        raise SegmentationError(f'storey {params.storey} has {len(pts)} points; at least '
+                                f'min_points={params.min_points} are needed')
+    grid = voxel_grid.make_grid(pts, params.voxel_size, params.max_voxels)
+    point_voxel = voxel_grid.voxel_indices(grid, pts)
+    return pts, keep, grid, point_voxel, voxel_grid.occupancy(grid, point_voxel)
 
 
 def _superpixel_visibility(busy, grid, cells, top_z, superpixel, cell_pf, params, rng):

@@ -1,0 +1,144 @@
+"""Storeys: the floor levels of a multi-storey cloud (a guard in front of §3.1).
+
+The paper segments one storey: §3.1's vertical morphology frees every busy run between the
+lowest and the highest one of a stack, so the slab between two storeys becomes free space and
+§3.3 clusters the stacked rooms of both storeys together.  This module finds the storeys so
+that the pipeline can refuse such a cloud with a clear message or segment one chosen storey.
+
+A storey shows in the occupancy grid as room-high free runs stacked in the same stacks: a
+stack through two storeys has a free run of at least ``min_height`` above the lower floor,
+a busy slab, and another such run above it.  Table tops, shelves or a step in the floor do
+not produce a second room-high run in the same stack; a mezzanine does, and is a storey when
+it covers at least ``min_share`` of the building's footprint.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Storeys:
+    """The storeys found in a cloud, lowest first.
+
+    Attributes
+    ----------
+    floors : (K,) float ndarray [m]
+        Height of each storey's floor surface (the bottom of its free space).
+    splits : (K - 1,) float ndarray [m]
+        Heights separating storey k (below) from storey k + 1 (above), inside the slab.
+    """
+
+    floors: np.ndarray
+    splits: np.ndarray
+
+    @property
+    def count(self) -> int:
+        return len(self.floors)
+
+    def index_of(self, z: np.ndarray) -> np.ndarray:
+        """Storey index (0 = lowest) of heights ``z`` : (N,) [m] -> (N,) int."""
+        return np.searchsorted(self.splits, np.asarray(z, dtype=np.float64), side='right')
+
+
+def _storey_run_starts(occupied: np.ndarray, min_run: int) -> tuple[np.ndarray, np.ndarray]:
+    """Count, per level, the stacks starting a room-high free run there.
+
+    Also count those of the runs that lie above another room-high run of the same stack.
+
+    Parameters
+    ----------
+    occupied : (nx, ny, nz) bool ndarray
+        Voxels holding points (before the vertical morphology, which would free the slab).
+    min_run : int
+        Room height [voxels].
+
+    Returns
+    -------
+    starts : (nz,) int64 ndarray
+        Stacks whose room-high free run starts at each level (bounded by busy voxels below
+        and above: the empty grid above a low roof is no storey).
+    stacked : (nz,) int64 ndarray
+        The part of ``starts`` with another room-high run lower in the same stack.
+    """
+    nx, ny, nz = occupied.shape
+    starts = np.zeros(nz, dtype=np.int64)
+    stacked = np.zeros(nz, dtype=np.int64)
+    level = np.arange(nz, dtype=np.int32)
+    chunk = max(1, 4_000_000 // max(1, ny * nz))
+    for i0 in range(0, nx, chunk):
+        busy = occupied[i0:i0 + chunk]
+        # index of the nearest busy voxel at or above each voxel (nz = none)
+        above = np.where(busy, level, nz).astype(np.int32)
+        above = np.minimum.accumulate(above[:, :, ::-1], axis=2)[:, :, ::-1]
+        start = np.zeros(busy.shape, dtype=bool)
+        start[:, :, 1:] = busy[:, :, :-1] & ~busy[:, :, 1:]
+        start &= ((above - level) >= min_run) & (above < nz)     # under a ceiling
+        lower = np.cumsum(start, axis=2) - start
+        starts += start.sum(axis=(0, 1))
+        stacked += (start & (lower > 0)).sum(axis=(0, 1))
+    return starts, stacked
+
+
+def find_storeys(points: np.ndarray, occupied: np.ndarray, z0: float, voxel_size: float,
+                 min_height: float, min_share: float) -> Storeys:
+    """The storeys of a cloud.
+
+    Parameters
+    ----------
+    points : (N, 3) float ndarray [m]
+        The finite points (their heights place each split inside its slab).
+    occupied : (nx, ny, nz) bool ndarray
+        Voxels holding points, of the grid whose lowest level starts at ``z0``.
+    z0 : float [m]
+        Height of the grid's bottom.
+    voxel_size : float [m]
+    min_height : float [m]
+        Least clear height of a storey (free run from floor to ceiling).
+    min_share : float
+        A level is an upper storey's floor when the stacked runs starting there (within one
+        voxel) number at least this share of all stacks holding a room-high run.
+
+    Returns
+    -------
+    Storeys
+        One storey (no splits) when the cloud is a single storey.
+    """
+    min_run = max(2, int(np.ceil(min_height / voxel_size)))
+    starts, stacked = _storey_run_starts(occupied, min_run)
+    footprint = int(np.count_nonzero(occupied.any(axis=2) & ~occupied.all(axis=2)))
+    floor_level = int(np.argmax(starts)) if starts.any() else 0
+    window = np.convolve(stacked, np.ones(3, dtype=np.int64), mode='same')
+    levels = []
+    for z in np.argsort(-window, kind='stable'):
+        if footprint == 0 or window[z] < min_share * footprint:
+            break
+        if all(abs(int(z) - lv) >= min_run for lv in levels + [floor_level]):
+            levels.append(int(z))
+    levels.sort()
+    floors = [z0 + floor_level * voxel_size] + [z0 + lv * voxel_size for lv in levels]
+    splits = [_slab_split(points[:, 2], z0 + (lv - 2) * voxel_size, z0 + lv * voxel_size)
+              for lv in levels]
+    return Storeys(np.asarray(floors, dtype=np.float64), np.asarray(splits, dtype=np.float64))
+
+
+def _slab_split(z: np.ndarray, low: float, high: float, bin_size: float = 0.02) -> float:
+    """Return the emptiest height in [low, high] [m].
+
+    That is inside the slab, between the lower storey's ceiling points and the upper
+    storey's floor points.
+    """
+    edges = np.arange(low, high + bin_size, bin_size)
+    if len(edges) < 2:
+        return 0.5 * (low + high)
+    counts, _ = np.histogram(z[(z >= low) & (z <= high)], bins=edges)
+    empty = counts == counts.min()
+    # centre of the longest emptiest stretch
+    best, best_len, run = 0, 0, 0
+    for i, e in enumerate(empty):
+        run = run + 1 if e else 0
+        if run > best_len:
+            best, best_len = i - run + 1, run
+    return float(0.5 * (edges[best] + edges[best + best_len]))

@@ -1,0 +1,172 @@
+"""Storey detection in front of §3.1, and the stray-cluster filter of the voxelization."""
+
+from core_fixtures import two_room_cloud
+import numpy as np
+import pytest
+
+from room_segmentation.core import (
+    SegmentationError,
+    SegmentationParams,
+    segment_rooms,
+    storeys,
+    voxel_grid,
+)
+
+PERSISTENCE = SegmentationParams(clustering='persistence')
+SLAB_TOP = 2.8      # upper storey's floor; the lower ceiling is at 2.5
+
+
+def _detect(points, voxel_size=0.18):
+    grid = voxel_grid.make_grid(points, voxel_size, 10**8)
+    occupied = voxel_grid.occupancy(grid, voxel_grid.voxel_indices(grid, points))
+    return storeys.find_storeys(points, occupied, float(grid.origin[2]), voxel_size,
+                                min_height=1.8, min_share=0.2)
+
+
+@pytest.fixture(scope='module')
+def one_storey():
+    points, room = two_room_cloud(seed=0, step=0.1)
+    return points, room
+
+
+@pytest.fixture(scope='module')
+def two_storeys(one_storey):
+    points, room = one_storey
+    stacked = np.vstack([points, points + [0.0, 0.0, SLAB_TOP]])
+    return stacked, len(points)
+
+
+def _with_furniture(points, seed=0):
+    """Add table tops at 0.75 m and shelves up to 2 m over most of the floor."""
+    rng = np.random.default_rng(seed)
+    tops = np.column_stack([rng.uniform(0.3, 7.7, 30000), rng.uniform(0.3, 2.7, 30000),
+                            np.full(30000, 0.75)])
+    shelf = np.column_stack([rng.uniform(0.5, 3.5, 8000), np.full(8000, 2.7),
+                             rng.uniform(0.0, 2.0, 8000)])
+    return np.vstack([points, tops, shelf])
+
+
+def test_single_storey_is_one(one_storey):
+    found = _detect(one_storey[0])
+    assert found.count == 1 and len(found.splits) == 0
+    assert abs(found.floors[0] - 0.0) < 0.2
+
+
+def test_furniture_is_no_storey(one_storey):
+    assert _detect(_with_furniture(one_storey[0])).count == 1
+
+
+def test_low_rooms_beside_a_hall_are_no_storey(one_storey):
+    # a 4.6 m high hall next to the 2.5 m rooms: the empty grid above their ceiling is no storey
+    points = one_storey[0]
+    rng = np.random.default_rng(3)
+    n = 40000
+    hall = np.column_stack([rng.uniform(8, 14, n), rng.uniform(0, 3, n), rng.uniform(0, 4.6, n)])
+    side = rng.integers(0, 4, n)
+    hall[side == 0, 2] = 0.0                   # floor
+    hall[side == 1, 2] = 4.6                   # ceiling
+    hall[side == 2, 1] = rng.choice([0.0, 3.0], int((side == 2).sum()))     # long walls
+    hall[side == 3, 0] = 14.0                  # end wall
+    assert _detect(np.vstack([points, hall])).count == 1
+
+
+def test_two_storeys_split_inside_the_slab(two_storeys):
+    points, n_lower = two_storeys
+    found = _detect(points)
+    assert found.count == 2
+    assert 2.5 < found.splits[0] < SLAB_TOP
+    assert abs(found.floors[1] - SLAB_TOP) < 0.2
+    side = found.index_of(points[:, 2])
+    np.testing.assert_array_equal(side, np.r_[np.zeros(n_lower), np.ones(len(points) - n_lower)])
+
+
+def test_three_storeys(one_storey):
+    points = one_storey[0]
+    stack = np.vstack([points + [0.0, 0.0, k * SLAB_TOP] for k in range(3)])
+    found = _detect(stack)
+    assert found.count == 3
+    np.testing.assert_allclose(found.floors, [0.0, SLAB_TOP, 2 * SLAB_TOP], atol=0.2)
+
+
+def test_multi_storey_cloud_is_refused_with_its_floors(two_storeys):
+    with pytest.raises(SegmentationError) as info:
+        segment_rooms(two_storeys[0], PERSISTENCE)
+    message = str(info.value)
+    assert '\n' not in message
+    assert '2 storeys' in message and 'storey to 0..1' in message and '--storey' in message
+
+
+@pytest.mark.parametrize('k', [0, 1])
+def test_one_storey_of_two(one_storey, two_storeys, k):
+    points, n_lower = two_storeys
+    seg = segment_rooms(points, PERSISTENCE.replace(storey=k))
+    mine = slice(0, n_lower) if k == 0 else slice(n_lower, None)
+    other = slice(n_lower, None) if k == 0 else slice(0, n_lower)
+    assert (seg.labels[other] == -1).all()
+    # the chosen storey is segmented as if it were alone: two rooms split at the wall
+    room = one_storey[1]
+    labels = seg.labels[mine]
+    assert seg.n_rooms == 2
+    for side in (0, 1):
+        ids, counts = np.unique(labels[(room == side) & (labels >= 0)], return_counts=True)
+        assert counts.max() / counts.sum() > 0.95
+        assert (labels[room == side] >= 0).mean() > 0.9
+
+
+def test_storey_out_of_range(two_storeys, one_storey):
+    with pytest.raises(SegmentationError, match=r'storey=2 was asked for, but the cloud holds 2'):
+        segment_rooms(two_storeys[0], PERSISTENCE.replace(storey=2))
+    with pytest.raises(SegmentationError, match=r'storey=1 was asked for, but the cloud holds 1'):
+        segment_rooms(one_storey[0], PERSISTENCE.replace(storey=1))
+
+
+def test_storey_zero_of_a_single_storey_is_the_whole_cloud(one_storey):
+    points = one_storey[0]
+    a = segment_rooms(points, PERSISTENCE)
+    b = segment_rooms(points, PERSISTENCE.replace(storey=0))
+    np.testing.assert_array_equal(a.labels, b.labels)
+
+
+def _brute_force_body(points, gap, min_fraction):
+    """Clusters of gap-cubes touching in the 26-neighbourhood, by flood fill over the cubes."""
+    cube = np.floor((points - points.min(axis=0)) / gap).astype(int)
+    cells = {tuple(c) for c in cube}
+    comp, n = {}, 0
+    for c in cells:
+        if c in comp:
+            continue
+        stack = [c]
+        comp[c] = n
+        while stack:
+            x, y, z = stack.pop()
+            for d in np.ndindex(3, 3, 3):
+                nb = (x + d[0] - 1, y + d[1] - 1, z + d[2] - 1)
+                if nb in cells and nb not in comp:
+                    comp[nb] = n
+                    stack.append(nb)
+        n += 1
+    label = np.array([comp[tuple(c)] for c in cube])
+    size = np.bincount(label)
+    return (size >= min_fraction * len(points))[label] | (size == size.max())[label]
+
+
+def test_main_body_against_brute_force():
+    rng = np.random.default_rng(5)
+    body = rng.uniform(0, 10, (5000, 3))
+    near = rng.uniform(0, 1, (40, 3)) + [11.0, 0, 0]       # 1 m gap: joined at gap 2
+    far = rng.uniform(0, 1, (30, 3)) + [20.0, 5, 5]        # a small far cluster: dropped
+    big_far = rng.uniform(0, 2, (200, 3)) + [40.0, 40, 0]  # far but 3.8 % of the points: kept
+    strays = rng.uniform(-500, 500, (10, 3))
+    points = np.vstack([body, near, far, big_far, strays])
+    for gap, frac in ((2.0, 0.01), (0.5, 0.01), (2.0, 0.1), (3.0, 0.0)):
+        np.testing.assert_array_equal(voxel_grid.main_body(points, gap, frac),
+                                      _brute_force_body(points, gap, frac))
+    kept = voxel_grid.main_body(points, 2.0, 0.01)
+    assert kept[:5040].all() and not kept[5040:5070].any() and kept[5070:5270].all()
+    assert voxel_grid.main_body(points, 0.0, 0.01).all()
+
+
+def test_main_body_keeps_a_cloud_sparse_all_over():
+    # points 3 m apart: every cube is its own cluster, so there is no main body to protect
+    grid = np.stack(np.meshgrid(*[np.arange(0, 30, 3.0)] * 3, indexing='ij'), -1).reshape(-1, 3)
+    assert voxel_grid.main_body(grid, 2.0, 0.01).all()
