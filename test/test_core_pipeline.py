@@ -3,6 +3,7 @@
 from core_fixtures import two_room_cloud
 import numpy as np
 import pytest
+from scipy import ndimage
 
 from room_segmentation.core import SegmentationError, SegmentationParams, segment_rooms
 
@@ -100,7 +101,13 @@ def test_result_contract(two_rooms):
     assert seg.room_map.shape == (nx, ny) and seg.room_map.dtype == np.int32
     assert seg.interior_mask.shape == seg.busy.shape == seg.potential_field.shape == (nx, ny, nz)
     np.testing.assert_array_equal(np.isnan(seg.pf_map), ~seg.interior_mask.any(axis=2))
-    np.testing.assert_array_equal(seg.room_map >= 0, seg.interior_mask.any(axis=2))
+    interior = seg.interior_mask.any(axis=2)
+    assert not (seg.room_map >= 0)[~interior].any()
+    # interior cells left out of every room are specks smaller than min_room_area
+    specks, n = ndimage.label(interior & (seg.room_map < 0), structure=np.ones((3, 3)))
+    sizes = np.bincount(specks.ravel())[1:] * seg.grid.voxel_size ** 2
+    assert (sizes < seg.params.min_room_area).all()
+    assert (interior & (seg.room_map < 0)).sum() <= 0.01 * interior.sum()
     assert [r.room_id for r in seg.rooms] == list(range(seg.n_rooms))
     for room in seg.rooms:
         assert room.point_count == int((seg.labels == room.room_id).sum())

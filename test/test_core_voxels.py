@@ -18,6 +18,21 @@ def test_grid_spans_the_bounding_box():
     assert (pts.max(axis=0) < hi).all()
 
 
+def test_grid_is_anchored_at_multiples_of_the_voxel_size():
+    rng = np.random.default_rng(4)
+    pts = rng.uniform([0.3, -4.1, 0.07], [6.0, 3.0, 2.9], (500, 3))
+    grid = make_grid(pts, 0.18, 10**6)
+    np.testing.assert_allclose(grid.origin / 0.18, np.round(grid.origin / 0.18), atol=1e-9)
+    assert (grid.origin <= pts.min(axis=0)).all()
+    assert (grid.origin > pts.min(axis=0) - 0.18).all()
+    # a far point moves the corner by whole voxels only: every other point keeps its voxel
+    far = make_grid(np.vstack([pts, [[-7.77, -9.1, -1.3]]]), 0.18, 10**6)
+    shift = np.round((grid.origin - far.origin) / 0.18).astype(int)
+    a = np.floor((pts - grid.origin) / 0.18).astype(int)
+    b = np.floor((pts - far.origin) / 0.18).astype(int)
+    np.testing.assert_array_equal(b - a, np.broadcast_to(shift, a.shape))
+
+
 def test_point_to_voxel_map_in_input_order():
     s = 0.5
     pts = np.array([

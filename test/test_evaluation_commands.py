@@ -106,3 +106,28 @@ def test_benchmark_writes_tables_and_pictures(tmp_path):
     png = tmp_path / 'img' / 'synthetic' / 'synthetic_04.png'
     with Image.open(png) as im:
         assert im.size[0] >= 1000 and len(np.unique(np.asarray(im.convert('L')))) > 10
+
+
+def test_benchmark_shift_must_be_three_numbers(tmp_path):
+    r = _cli('benchmark', 'synthetic', '--shift', '0.1,0.2', '--output', tmp_path)
+    assert r.returncode == 2 and 'expected three numbers DX,DY,DZ' in r.stderr
+    assert 'Traceback' not in r.stderr and not list(tmp_path.iterdir())
+
+
+@pytest.mark.slow
+def test_whole_voxel_shift_changes_nothing_and_sub_voxel_shift_is_scored():
+    from room_segmentation.core import SegmentationParams
+    from room_segmentation.evaluation.benchmark import run_case
+    from room_segmentation.evaluation.suites import build_suite
+
+    case = [c for c in build_suite('synthetic', n_points=120_000) if c.name == 'synthetic_04'][0]
+    params = SegmentationParams(voxel_size=0.25)
+    base = run_case(case, params).to_dict()['metrics']
+    whole = run_case(case, params, shift=(2.0, -1.5, 0.75)).to_dict()['metrics']
+    # the grid is anchored at multiples of the voxel size: a whole-voxel shift is invisible
+    for key in ('room_errors', 'n_pred_rooms', 'n_gt_rooms'):
+        assert whole[key] == base[key]
+    for key in ('precision_micro', 'recall_micro', 'iou_mean_gt'):
+        assert whole[key] == pytest.approx(base[key], abs=0.2)
+    half = run_case(case, params, shift=(0.125, 0.0625, 0.0)).to_dict()['metrics']
+    assert half['n_gt_rooms'] == base['n_gt_rooms'] and half['iou_mean_gt'] > 70

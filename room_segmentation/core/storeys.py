@@ -109,7 +109,8 @@ def find_storeys(points: np.ndarray, occupied: np.ndarray, z0: float, voxel_size
     min_run = max(2, int(np.ceil(min_height / voxel_size)))
     starts, stacked = _storey_run_starts(occupied, min_run)
     footprint = int(np.count_nonzero(occupied.any(axis=2) & ~occupied.all(axis=2)))
-    floor_level = int(np.argmax(starts)) if starts.any() else 0
+    ground = starts - stacked                      # runs with no room-high run below them
+    floor_level = int(np.argmax(ground)) if ground.any() else 0
     window = np.convolve(stacked, np.ones(3, dtype=np.int64), mode='same')
     levels = []
     for z in np.argsort(-window, kind='stable'):

@@ -102,6 +102,9 @@ def _bin_cubes(cube: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def make_grid(points: np.ndarray, voxel_size: float, max_voxels: int) -> VoxelGrid:
     """The voxel grid spanning the bounding box of ``points`` (§3.1).
 
+    The grid's corner is the largest multiple of ``voxel_size`` at or below the points' minimum
+    along each axis.
+
     Parameters
     ----------
     points : (N, 3) float ndarray [m]
@@ -111,7 +114,9 @@ def make_grid(points: np.ndarray, voxel_size: float, max_voxels: int) -> VoxelGr
         Refuse grids larger than this (a stray point kilometres away would otherwise
         allocate an enormous grid).
     """
-    lo = points.min(axis=0)
+    # anchored at multiples of voxel_size, so dropping or adding far points never shifts
+    # the voxels of the rest of the cloud (a sub-voxel shift changes the busy pattern)
+    lo = np.minimum(np.floor(points.min(axis=0) / voxel_size) * voxel_size, points.min(axis=0))
     hi = points.max(axis=0)
     shape = tuple(int(v) for v in np.floor((hi - lo) / voxel_size).astype(np.int64) + 1)
     n_voxels = int(np.prod(np.asarray(shape, dtype=np.int64)))

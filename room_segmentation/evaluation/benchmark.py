@@ -13,6 +13,7 @@ For every case: build its scan (simulation or map extrusion), run
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 import json
 import math
@@ -126,8 +127,13 @@ def diagnose(seg, gt: np.ndarray, origin: np.ndarray, cell: float, pred: np.ndar
     }
 
 
-def run_case(case: Case, params=None, picture: Path | None = None) -> CaseResult:
-    """Simulate, segment and score one case; failures are recorded, not raised."""
+def run_case(case: Case, params=None, picture: Path | None = None,
+             shift: tuple[float, float, float] | None = None) -> CaseResult:
+    """Simulate, segment and score one case; failures are recorded, not raised.
+
+    ``shift`` [m] translates the scan and its ground truth before segmenting (the figures
+    should not depend on where the building sits relative to the voxel grid).
+    """
     from ..core import SegmentationError, segment_rooms
 
     t0 = time.perf_counter()
@@ -135,6 +141,10 @@ def run_case(case: Case, params=None, picture: Path | None = None) -> CaseResult
         scan = case.load()
     except (OSError, ValueError) as exc:
         return CaseResult(case.name, case.tags, 0, None, 0.0, 0.0, 0, error=f'load: {exc}')
+    if shift is not None:
+        offset = np.asarray(shift, dtype=np.float64)
+        scan = dataclasses.replace(scan, points=scan.points + offset,
+                                   origin=np.asarray(scan.origin) + offset[:2])
     t_sim = time.perf_counter() - t0
     t1 = time.perf_counter()
     try:
@@ -166,20 +176,21 @@ def run_case(case: Case, params=None, picture: Path | None = None) -> CaseResult
 
 
 def _run_one(job: tuple) -> dict:
-    case, params, picture = job
-    return run_case(case, params, picture).to_dict()
+    case, params, picture, shift = job
+    return run_case(case, params, picture, shift).to_dict()
 
 
 def run_suite(cases: list[Case], params=None, jobs: int = 1, picture_dir: Path | None = None,
               pictures: set[str] | None = None,
-              progress: Callable[[str], None] | None = None) -> list[dict]:
+              progress: Callable[[str], None] | None = None,
+              shift: tuple[float, float, float] | None = None) -> list[dict]:
     """Run ``cases`` (``jobs`` in parallel processes) and return one result dict per case."""
     todo = []
     for case in cases:
         pic = None
         if picture_dir is not None and (pictures is None or case.name in pictures):
             pic = picture_dir / f'{case.name}.png'
-        todo.append((case, params, pic))
+        todo.append((case, params, pic, shift))
     results = []
     if jobs <= 1:
         for job in todo:

@@ -232,9 +232,22 @@ def configure_benchmark_parser(parser: argparse.ArgumentParser) -> None:
                         help='suffix of the output names, e.g. an ablation variant')
     parser.add_argument('--points', metavar='N', type=int, default=300_000,
                         help='points per synthetic building (default 300000)')
+    parser.add_argument('--shift', metavar='DX,DY,DZ', type=_shift,
+                        help='translate every scan and its ground truth by this many metres '
+                             '(the grid phase check of docs/evaluation.md)')
     parser.add_argument('--check', action='store_true',
                         help='exit with status 3 when a quality bar is missed')
     parser.add_argument('-q', '--quiet', action='store_true', help='no progress on stderr')
+
+
+def _shift(text: str) -> tuple[float, float, float]:
+    try:
+        values = tuple(float(v) for v in text.split(','))
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(np.isfinite(values)):
+        raise argparse.ArgumentTypeError(f'expected three numbers DX,DY,DZ, got {text!r}')
+    return values
 
 
 def _params(args):
@@ -286,7 +299,7 @@ def run_benchmark(args: argparse.Namespace) -> int:
                                                            file=sys.stderr, flush=True))
     results = run_suite(cases, params=params, jobs=args.jobs,
                         picture_dir=picture_dir if pictures else None, pictures=pictures,
-                        progress=progress)
+                        progress=progress, shift=args.shift)
     summary = summarize(results)
     command = _command_line(args)
     links = {}
