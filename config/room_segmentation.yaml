@@ -13,6 +13,7 @@ room_segmentation_node:
     up_axis: 'z'  # Which input axis points up: 'z' or 'y'
     # --- algorithm ---
     voxel_size: 0.18  # Voxel edge length [m] (§3.1: "a side length of 18cm").
+    grid_phase: 'walls'  # Where the x/y voxel boundaries lie: 'walls' = at the offset that packs the walls into the fewest columns (the same voxels however the cloud is translated); 'origin' = at multiples of voxel_size in the cloud's coordinates.
     min_points: 100  # Fewest finite input points accepted.
     max_voxels: 200000000  # Largest voxel grid accepted (a guard against a stray far-away point) [voxels].
     outlier_gap: 2.0  # Point clusters separated from the rest by at least this much empty space and holding fewer than outlier_min_fraction of the points are outliers (label -1) [m]; 0 = keep all.

@@ -80,6 +80,14 @@ def test_two_storeys_split_inside_the_slab(two_storeys):
     np.testing.assert_array_equal(side, np.r_[np.zeros(n_lower), np.ones(len(points) - n_lower)])
 
 
+@pytest.mark.parametrize('slab_top', [2.6, 2.75, 3.2])
+def test_split_between_ceiling_and_floor_for_thin_and_thick_slabs(one_storey, slab_top):
+    points = one_storey[0]
+    found = _detect(np.vstack([points, points + [0.0, 0.0, slab_top]]))
+    assert found.count == 2
+    assert 2.52 < found.splits[0] < slab_top - 0.02
+
+
 def test_three_storeys(one_storey):
     points = one_storey[0]
     stack = np.vstack([points + [0.0, 0.0, k * SLAB_TOP] for k in range(3)])

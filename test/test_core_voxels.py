@@ -10,36 +10,76 @@ from room_segmentation.core.voxel_grid import finite_points, make_grid, occupanc
 def test_grid_spans_the_bounding_box():
     pts = np.array([[1.0, -2.0, 0.5], [2.24, -1.0, 0.5], [1.5, -1.5, 1.49]])
     grid = make_grid(pts, 0.25, 10_000)
-    np.testing.assert_array_equal(grid.origin, [1.0, -2.0, 0.5])
-    # extents 1.24, 1.0, 0.99 -> floor(extent / 0.25) + 1 voxels
-    assert grid.shape == (5, 5, 4)
+    # x, y at multiples of 0.25; z a quarter voxel under the lowest surface (here z = 0.5)
+    np.testing.assert_allclose(grid.origin, [1.0, -2.0, 0.5 - 0.0625])
+    # extents 1.24, 1.0, 1.0525 -> floor(extent / 0.25) + 1 voxels
+    assert grid.shape == (5, 5, 5)
     assert grid.voxel_size == 0.25
     hi = grid.origin + np.asarray(grid.shape) * grid.voxel_size
     assert (pts.max(axis=0) < hi).all()
 
 
-def test_grid_is_anchored_at_multiples_of_the_voxel_size():
+def _room_box(rng, n=20000, noise=0.01):
+    """Floor (z = 0.07) and ceiling (z = 2.9) of a 6 x 7 m room and its four walls."""
+    pts = rng.uniform([0.3, -4.1, 0.07], [6.3, 2.9, 2.9], (n, 3))
+    side = rng.integers(0, 4, n)
+    pts[side == 0, 2] = 0.07
+    pts[side == 1, 2] = 2.9
+    pts[side == 2, 0] = rng.choice([0.3, 6.3], int((side == 2).sum()))
+    pts[side == 3, 1] = rng.choice([-4.1, 2.9], int((side == 3).sum()))
+    return pts + rng.normal(0, noise, pts.shape)
+
+
+def test_grid_is_anchored_at_multiples_of_the_voxel_size_and_at_the_floor():
     rng = np.random.default_rng(4)
-    pts = rng.uniform([0.3, -4.1, 0.07], [6.0, 3.0, 2.9], (500, 3))
-    grid = make_grid(pts, 0.18, 10**6)
-    np.testing.assert_allclose(grid.origin / 0.18, np.round(grid.origin / 0.18), atol=1e-9)
+    pts = _room_box(rng)
+    grid = make_grid(pts, 0.18, 10**6, phase='origin')
+    xy = grid.origin[:2]
+    np.testing.assert_allclose(xy / 0.18, np.round(xy / 0.18), atol=1e-9)
     assert (grid.origin <= pts.min(axis=0)).all()
     assert (grid.origin > pts.min(axis=0) - 0.18).all()
+    # every floor point (noise 1 cm) is in the lowest layer
+    layer = np.floor((pts[:, 2] - grid.origin[2]) / 0.18).astype(int)
+    floor = np.abs(pts[:, 2] - 0.07) < 0.05
+    assert (layer[floor] == 0).all()
+    # stray points 0.5 m under the floor add layers below it but keep the floor's layer
+    strays = np.column_stack([rng.uniform(1, 5, 5), rng.uniform(-3, 2, 5), np.full(5, -0.43)])
+    low = make_grid(np.vstack([pts, strays]), 0.18, 10**6, phase='origin')
+    added = (grid.origin[2] - low.origin[2]) / 0.18
+    assert added >= 2 and added == pytest.approx(round(added))
     # a far point moves the corner by whole voxels only: every other point keeps its voxel
-    far = make_grid(np.vstack([pts, [[-7.77, -9.1, -1.3]]]), 0.18, 10**6)
+    far = make_grid(np.vstack([pts, [[-7.77, -9.1, -1.3]]]), 0.18, 10**6, phase='origin')
     shift = np.round((grid.origin - far.origin) / 0.18).astype(int)
     a = np.floor((pts - grid.origin) / 0.18).astype(int)
     b = np.floor((pts - far.origin) / 0.18).astype(int)
     np.testing.assert_array_equal(b - a, np.broadcast_to(shift, a.shape))
 
 
+def test_wall_phase_puts_each_wall_in_one_column_and_moves_with_the_cloud():
+    rng = np.random.default_rng(6)
+    pts = _room_box(rng, noise=0.003)
+    grid = make_grid(pts, 0.18, 10**6)                       # phase='walls'
+    walls = np.abs(pts[:, 2] - 1.4) < 0.5
+    for axis, faces in ((0, (0.3, 6.3)), (1, (-4.1, 2.9))):
+        for face in faces:
+            on = walls & (np.abs(pts[:, axis] - face) < 0.02)
+            column = np.floor((pts[on, axis] - grid.origin[axis]) / 0.18)
+            assert len(np.unique(column)) == 1, (axis, face)
+    # translated by whole steps of voxel_size / 6: the same voxels, point for point
+    shift = np.array([0.09, -0.15, 0.4])
+    moved = make_grid(pts + shift, 0.18, 10**6)
+    np.testing.assert_allclose(moved.origin - grid.origin, shift, atol=1e-9)
+    assert moved.shape == grid.shape
+    np.testing.assert_array_equal(voxel_indices(moved, pts + shift), voxel_indices(grid, pts))
+
+
 def test_point_to_voxel_map_in_input_order():
-    s = 0.5
+    s = 0.5                   # z layers start at -0.125: a quarter voxel under the floor z = 0
     pts = np.array([
         [0.0, 0.0, 0.0],      # voxel (0, 0, 0)
         [1.9, 0.2, 0.7],      # (3, 0, 1)
         [0.6, 1.4, 0.1],      # (1, 2, 0)
-        [0.4, 0.4, 0.4],      # (0, 0, 0) again
+        [0.4, 0.4, 0.3],      # (0, 0, 0) again
         [2.0, 1.5, 1.0],      # the maximum corner -> (4, 3, 2)
     ])
     grid = make_grid(pts, s, 10_000)

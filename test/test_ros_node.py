@@ -108,9 +108,12 @@ class Probe:
         request.point.point.x, request.point.point.y, request.point.point.z = x, y, 1.0
         return self.call(self.room_id, request)
 
-    def set_parameter(self, name: str, value: float):
-        p = Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
-                                                      double_value=float(value)))
+    def set_parameter(self, name: str, value: float | int):
+        if isinstance(value, int):
+            v = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
+        else:
+            v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(value))
+        p = Parameter(name=name, value=v)
         return self.call(self.set_params, SetParameters.Request(parameters=[p])).results[0]
 
     def counts(self) -> dict[str, int]:
@@ -414,6 +417,39 @@ def test_malformed_clouds_are_rejected_and_the_node_survives(session, building):
     assert session['proc'].poll() is None, 'the node died'
     log = session['log'].read_text()
     assert 'no z field' in log and 'Traceback' not in log
+
+
+def test_multi_storey_cloud_is_rejected_until_a_storey_is_chosen(session, building):
+    points, seg = building
+    probe = session['probe']
+    log = session['log']
+    upper = points + [0.0, 0.0, points[:, 2].max() - points[:, 2].min() + 0.3]
+    stacked = np.vstack([points, upper])
+    before = probe.counts()
+    expected_room = probe.room_at(*seg.rooms[0].centroid[:2]).room_id
+    target = log.read_text().count('cloud rejected') + 1
+    probe.pub.publish(xyz_cloud(stacked))
+    assert probe.spin_until(lambda: log.read_text().count('cloud rejected') >= target,
+                            timeout=60.0), log.read_text()[-3000:]
+    assert 'holds 2 storeys' in log.read_text()
+    assert probe.counts() == before
+    assert probe.room_at(*seg.rooms[0].centroid[:2]).room_id == expected_room
+    # choosing the upper storey re-segments the rejected cloud
+    assert probe.set_parameter('storey', 1).successful
+    try:
+        assert probe.spin_until(lambda: min(probe.counts().values()) > min(before.values()),
+                                timeout=60.0), log.read_text()[-3000:]
+        _, room_ids, _ = read_labelled_cloud(probe.received['cloud'][-1])
+        assert len(room_ids) == len(stacked)
+        assert (room_ids[:len(points)] == -1).all()               # the lower storey
+        assert (room_ids[len(points):] >= 0).mean() > 0.8
+        # the upper storey is a copy of the building: the same rooms, give or take one
+        assert abs(len(probe.received['list'][-1].rooms) - seg.n_rooms) <= 1
+    finally:
+        assert probe.set_parameter('storey', -1).successful
+        refused = probe.set_parameter('storey', -2)
+        assert not refused.successful and 'storey' in refused.reason
+    assert session['proc'].poll() is None
 
 
 def test_node_loads_the_shipped_config(ros_env):

@@ -83,6 +83,7 @@ class Boolean:
 _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     # 3.1 voxelization
     'voxel_size': Interval(float, 0.01, 5.0, closed_low=False),
+    'grid_phase': Options(('walls', 'origin')),
     'min_points': Interval(int, 1, None),
     'max_voxels': Interval(int, 1000, None),
     'outlier_gap': Interval(float, 0.0, None),
@@ -154,6 +155,10 @@ class SegmentationParams:
     # --- §3.1 voxelization ------------------------------------------------------------------
     voxel_size: float = 0.18
     """Voxel edge length [m] (§3.1: "a side length of 18cm")."""
+    grid_phase: str = 'walls'
+    """Where the x/y voxel boundaries lie: 'walls' = at the offset that packs the walls into
+    the fewest columns (the same voxels however the cloud is translated); 'origin' = at
+    multiples of voxel_size in the cloud's coordinates."""
     min_points: int = 100
     """Fewest finite input points accepted."""
     max_voxels: int = 200_000_000

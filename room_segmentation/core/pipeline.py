@@ -108,7 +108,7 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
         if len(pts) < params.min_points:
             raise SegmentationError(f'the cloud has {len(pts)} finite points; at least '
                                     f'min_points={params.min_points} are needed')
-        grid = voxel_grid.make_grid(pts, s, params.max_voxels)
+        grid = voxel_grid.make_grid(pts, s, params.max_voxels, params.grid_phase)
         if min(grid.shape) < 3:
             raise SegmentationError('the cloud is flat: it spans fewer than 3 voxels along '
                                     'some axis, so no room volume can be enclosed')
@@ -201,7 +201,8 @@ def _one_storey(pts, keep, found, params):
     if len(pts) < params.min_points:
         raise SegmentationError(f'storey {params.storey} has {len(pts)} points; at least '
                                 f'min_points={params.min_points} are needed')
-    grid = voxel_grid.make_grid(pts, params.voxel_size, params.max_voxels)
+    grid = voxel_grid.make_grid(pts, params.voxel_size, params.max_voxels,
+                                 params.grid_phase)
     point_voxel = voxel_grid.voxel_indices(grid, pts)
     return pts, keep, grid, point_voxel, voxel_grid.occupancy(grid, point_voxel)
 

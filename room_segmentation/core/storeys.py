@@ -116,30 +116,38 @@ def find_storeys(points: np.ndarray, occupied: np.ndarray, z0: float, voxel_size
     for z in np.argsort(-window, kind='stable'):
         if footprint == 0 or window[z] < min_share * footprint:
             break
-        if all(abs(int(z) - lv) >= min_run for lv in levels + [floor_level]):
-            levels.append(int(z))
+        z = int(z)
+        z = z - 1 + int(np.argmax(stacked[max(0, z - 1):z + 2])) if z > 0 else z
+        if all(abs(z - lv) >= min_run for lv in levels + [floor_level]):
+            levels.append(z)
     levels.sort()
     floors = [z0 + floor_level * voxel_size] + [z0 + lv * voxel_size for lv in levels]
-    splits = [_slab_split(points[:, 2], z0 + (lv - 2) * voxel_size, z0 + lv * voxel_size)
-              for lv in levels]
+    # the upper floor's surface is in voxel lv - 1; the slab and the lower ceiling below it
+    splits = [_slab_split(points[:, 2], z0 + (lv - 3) * voxel_size, z0 + lv * voxel_size,
+                          z0 + (lv - 1) * voxel_size) for lv in levels]
     return Storeys(np.asarray(floors, dtype=np.float64), np.asarray(splits, dtype=np.float64))
 
 
-def _slab_split(z: np.ndarray, low: float, high: float, bin_size: float = 0.02) -> float:
-    """Return the emptiest height in [low, high] [m].
+def _slab_split(z: np.ndarray, low: float, high: float, floor_low: float,
+                bin_size: float = 0.02) -> float:
+    """Return the height [m] separating two storeys.
 
-    That is inside the slab, between the lower storey's ceiling points and the upper
-    storey's floor points.
+    The upper storey's floor surface is the highest dense 2 cm of height in [floor_low, high]
+    (its floor voxel); the lower storey's ceiling is the next band below it, down to ``low``, that
+    is at least a tenth as dense (walls are far sparser than a floor or a ceiling).  The split
+    lies halfway between the two; without a ceiling band, just under the floor.
     """
     edges = np.arange(low, high + bin_size, bin_size)
-    if len(edges) < 2:
-        return 0.5 * (low + high)
     counts, _ = np.histogram(z[(z >= low) & (z <= high)], bins=edges)
-    empty = counts == counts.min()
-    # centre of the longest emptiest stretch
-    best, best_len, run = 0, 0, 0
-    for i, e in enumerate(empty):
-        run = run + 1 if e else 0
-        if run > best_len:
-            best, best_len = i - run + 1, run
-    return float(0.5 * (edges[best] + edges[best + best_len]))
+    first_floor_bin = max(0, int(np.searchsorted(edges, floor_low, side='right')) - 1)
+    top = counts[first_floor_bin:]
+    # the highest dense band of the floor voxel (a thin slab puts the ceiling below in it too)
+    surface = first_floor_bin + int(np.flatnonzero(top >= 0.3 * max(1, top.max()))[-1])
+    dense = counts >= 0.1 * max(1, counts[surface])
+    bottom = surface
+    while bottom > 0 and dense[bottom - 1]:
+        bottom -= 1
+    ceiling = np.flatnonzero(dense[:bottom])
+    if len(ceiling) == 0:
+        return float(edges[bottom] - 0.5 * bin_size)
+    return float(0.5 * (edges[ceiling[-1] + 1] + edges[bottom]))

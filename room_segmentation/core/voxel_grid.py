@@ -99,11 +99,105 @@ def _bin_cubes(cube: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return cubes.astype(np.int64), cube_of.ravel(), counts
 
 
-def make_grid(points: np.ndarray, voxel_size: float, max_voxels: int) -> VoxelGrid:
+def _floor_height(z: np.ndarray, bin_size: float = 0.01, dense_share: float = 0.2) -> float:
+    """Height [m] of the floor: the bottom of the lowest dense ``bin_size`` of height.
+
+    Dense = at least ``dense_share`` of the points of the densest bin (floor and ceiling are
+    the densest horizontal surfaces of an indoor scan).  Bins lie at multiples of
+    ``bin_size``, so the answer does not depend on stray points below the floor.
+    """
+    zmin = float(z.min())
+    first = np.floor(zmin / bin_size)
+    n_bins = int(np.floor(float(z.max()) / bin_size) - first) + 1
+    if n_bins > 10_000_000:                       # absurd heights: no floor to look for
+        return zmin
+    index = np.clip((np.floor(z / bin_size) - first).astype(np.int64), 0, n_bins - 1)
+    counts = np.bincount(index, minlength=n_bins)
+    return float((first + np.flatnonzero(counts >= dense_share * counts.max())[0]) * bin_size)
+
+
+def _wall_phase(points: np.ndarray, floor: float, voxel_size: float, steps: int = 6,
+                max_cells: int = 40_000_000) -> np.ndarray:
+    """x/y offset [m] of the voxel columns that packs the walls into the fewest columns.
+
+    The points between 0.9 m and 1.8 m above the floor (walls, cupboards; no floor or
+    ceiling) are binned on a grid ``steps`` times finer than the voxels.  For the x offset,
+    each of the ``steps`` candidates is scored by the number of distinct (voxel column in x,
+    fine row in y) cells holding a point, and likewise for y.  A wall split across two columns
+    by an unlucky offset is one voxel thicker, and a door between two such walls one voxel
+    narrower.  Equal scores are broken by taking the middle of the longest cyclic run of best
+    offsets, so the choice depends on the building only: translating the cloud moves the grid
+    with it (to within ``voxel_size / steps``).
+
+    Parameters
+    ----------
+    points : (N, 3) float ndarray [m]
+    floor : float [m]
+    voxel_size : float [m]
+
+    Returns
+    -------
+    (2,) float ndarray [m]
+        Offsets in [0, voxel_size) of the column boundaries from multiples of ``voxel_size``.
+    """
+    band = points[(points[:, 2] >= floor + 0.9) & (points[:, 2] <= floor + 1.8), :2]
+    fine = voxel_size / steps
+    if len(band) == 0:
+        return np.zeros(2)
+    first = (np.floor(band.min(axis=0) / voxel_size) * steps).astype(np.int64)
+    ij = np.floor(band / fine).astype(np.int64) - first + steps
+    shape = ij.max(axis=0) + 1 + steps
+    if int(np.prod(shape)) > max_cells:
+        return np.zeros(2)
+    occupied = np.zeros(tuple(int(v) for v in shape), dtype=bool)
+    occupied[ij[:, 0], ij[:, 1]] = True
+    offsets = np.zeros(2)
+    for axis in (0, 1):
+        image = occupied if axis == 0 else occupied.T
+        scores = []
+        for a in range(steps):
+            sub = image[a:]
+            n = (sub.shape[0] // steps) * steps
+            scores.append(int(sub[:n].reshape(n // steps, steps, -1).any(axis=1).sum()))
+        offsets[axis] = _middle_of_best_run(np.asarray(scores)) * fine
+    return offsets
+
+
+def _middle_of_best_run(scores: np.ndarray) -> int:
+    """Index in the middle of the longest cyclic run of minimal ``scores`` (0 if all equal)."""
+    best = scores == scores.min()
+    n = len(scores)
+    if best.all():
+        return 0
+    start = int(np.flatnonzero(~best)[0])                # a run never wraps past this
+    order = (np.arange(n) + start) % n
+    run_start, run_len, best_start, best_len = 0, 0, 0, 0
+    for k, i in enumerate(order):
+        if best[i]:
+            if run_len == 0:
+                run_start = k
+            run_len += 1
+            if run_len > best_len:
+                best_start, best_len = run_start, run_len
+        else:
+            run_len = 0
+    return int(order[best_start + (best_len - 1) // 2])
+
+
+def make_grid(points: np.ndarray, voxel_size: float, max_voxels: int,
+              phase: str = 'walls') -> VoxelGrid:
     """The voxel grid spanning the bounding box of ``points`` (§3.1).
 
-    The grid's corner is the largest multiple of ``voxel_size`` at or below the points' minimum
-    along each axis.
+    Where the voxel boundaries fall decides how many voxels a wall covers, and so whether a
+    door is four or five voxels wide; a sub-voxel shift of the whole cloud changes rooms.
+    With ``phase='walls'`` the x/y boundaries lie at the offset that packs the walls into the
+    fewest columns (:func:`_wall_phase`): it belongs to the building, so a translated cloud
+    gives the same voxels.  With ``phase='origin'`` they lie at multiples of ``voxel_size``
+    in the cloud's coordinates.  Either way dropping or adding far points never moves the
+    voxels of the rest of the cloud (the corner moves by whole voxels).  Along z
+    the layers are aligned to the floor: the lowest dense surface lies a quarter layer above
+    the bottom of a layer (see :func:`_floor_anchored_bottom`); a few stray points below the
+    floor add layers but do not shift them.
 
     Parameters
     ----------
@@ -113,10 +207,18 @@ def make_grid(points: np.ndarray, voxel_size: float, max_voxels: int) -> VoxelGr
     max_voxels : int
         Refuse grids larger than this (a stray point kilometres away would otherwise
         allocate an enormous grid).
+    phase : {'walls', 'origin'}
     """
-    # anchored at multiples of voxel_size, so dropping or adding far points never shifts
-    # the voxels of the rest of the cloud (a sub-voxel shift changes the busy pattern)
-    lo = np.minimum(np.floor(points.min(axis=0) / voxel_size) * voxel_size, points.min(axis=0))
+    lo = np.empty(3)
+    floor = _floor_height(points[:, 2])
+    offset = _wall_phase(points, floor, voxel_size) if phase == 'walls' else np.zeros(2)
+    lo[:2] = np.floor((points[:, :2].min(axis=0) - offset) / voxel_size) * voxel_size + offset
+    lo[:2] = np.minimum(lo[:2], points[:, :2].min(axis=0))
+    # floor a quarter layer above the bottom of a layer (room for range noise); stray points
+    # below it add whole layers
+    ref = floor - 0.25 * voxel_size
+    zmin = float(points[:, 2].min())
+    lo[2] = ref - float(np.ceil(max(0.0, ref - zmin) / voxel_size)) * voxel_size
     hi = points.max(axis=0)
     shape = tuple(int(v) for v in np.floor((hi - lo) / voxel_size).astype(np.int64) + 1)
     n_voxels = int(np.prod(np.asarray(shape, dtype=np.int64)))
