@@ -5,8 +5,10 @@
 
 Reads ``<folder>/<suite>.json`` (the default run) and ``<folder>/phase/<suite>-*.json`` (the
 same suite with ``--shift DX,DY,DZ``: every scan and its ground truth moved by a fraction of a
-voxel), and prints per suite one row per run plus the mean, the minimum and the maximum. The
-spread is how much of a difference between two runs the 0.18 m voxel grid alone can explain.
+voxel, with ``grid_phase`` walls or origin), and prints per suite one row per run plus, per
+``grid_phase``, the mean, the minimum and the maximum.  With ``grid_phase=origin`` the spread is
+how much of a difference between two runs the position of the 0.18 m voxel grid alone explains;
+with the default (walls) the shifted run should repeat the default's figures.
 """
 
 from __future__ import annotations
@@ -16,15 +18,17 @@ from pathlib import Path
 import statistics
 import sys
 
-METRICS = (('room_error_rate_pooled', 'room error rate %'), ('precision_micro', 'precision micro'),
-           ('recall_micro', 'recall micro'), ('iou_mean_gt', 'IoU mean gt'))
+METRICS = (('room_errors', 'room errors'), ('room_error_rate_pooled', 'room error rate %'),
+           ('precision_micro', 'precision micro'), ('recall_micro', 'recall micro'),
+           ('iou_mean_gt', 'IoU mean gt'))
 
 
 def _shift_of(data: dict) -> str:
-    command = data.get('command', '')
-    if '--shift' not in command:
-        return '0, 0, 0 (default)'
-    return command.split('--shift', 1)[1].split()[0].strip('=').replace(',', ', ')
+    return ', '.join(f'{v:g}' for v in data.get('shift', (0.0, 0.0, 0.0)))
+
+
+def _row(suite: str, phase: str, shift: str, values: list[float]) -> str:
+    return f'| {suite} | {phase} | {shift} | ' + ' | '.join(f'{v:.1f}' for v in values) + ' |'
 
 
 def main(folder: str = 'docs/benchmark') -> int:
@@ -33,19 +37,24 @@ def main(folder: str = 'docs/benchmark') -> int:
     if not suites:
         print(f'no shifted runs in {root / "phase"}', file=sys.stderr)
         return 1
-    print('| suite | shift [m] | ' + ' | '.join(name for _, name in METRICS) + ' |')
-    print('|' + '---|' * (2 + len(METRICS)))
+    print('| suite | grid_phase | shift [m] | ' + ' | '.join(name for _, name in METRICS) + ' |')
+    print('|' + '---|' * (3 + len(METRICS)))
     for suite in suites:
         runs = [root / f'{suite}.json'] + sorted((root / 'phase').glob(f'{suite}-*.json'))
         data = [json.loads(p.read_text()) for p in runs if p.is_file()]
+        data.sort(key=lambda d: (d.get('params', {}).get('grid_phase', 'walls') != 'walls',
+                                 tuple(d.get('shift', (0.0, 0.0, 0.0)))))
+        by_phase: dict[str, list[dict]] = {}
         for d in data:
-            s = d['summary']
-            print(f'| {suite} | {_shift_of(d)} | '
-                  + ' | '.join(f'{s[key]:.1f}' for key, _ in METRICS) + ' |')
-        for label, fn in (('mean', statistics.fmean), ('min', min), ('max', max)):
-            print(f'| {suite} | **{label}** of {len(data)} | '
-                  + ' | '.join(f'{fn([d["summary"][key] for d in data]):.1f}'
-                               for key, _ in METRICS) + ' |')
+            phase = d.get('params', {}).get('grid_phase', 'walls')
+            by_phase.setdefault(phase, []).append(d)
+            print(_row(suite, phase, _shift_of(d), [d['summary'][key] for key, _ in METRICS]))
+        for phase, group in by_phase.items():
+            if len(group) < 2:
+                continue
+            for label, fn in (('mean', statistics.fmean), ('min', min), ('max', max)):
+                print(_row(suite, phase, f'**{label}** of {len(group)}',
+                           [fn([d['summary'][key] for d in group]) for key, _ in METRICS]))
     return 0
 
 

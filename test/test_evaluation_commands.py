@@ -93,13 +93,16 @@ def test_benchmark_bad_arguments(tmp_path):
 def test_benchmark_writes_tables_and_pictures(tmp_path):
     r = _cli('benchmark', 'synthetic', '--maps', 'synthetic_04,synthetic_01', '--points',
              '120000', '--jobs', '2', '--output', tmp_path / 'bench', '--pictures',
-             tmp_path / 'img', '-q')
+             tmp_path / 'img', '--shift', '0.06,0,0', '-q')
     assert r.returncode == 0, r.stderr
     text = (tmp_path / 'bench' / 'synthetic.md').read_text()
     assert '| synthetic_04' in text or '[synthetic_04]' in text
     assert 'room_error_rate_pooled' in text
     data = json.loads((tmp_path / 'bench' / 'synthetic.json').read_text())
     assert [r['name'] for r in data['results']] == ['synthetic_01', 'synthetic_04']
+    # the command that reproduces the run, shift included
+    assert '--shift 0.06,0,0' in data['command'] and data['shift'] == [0.06, 0.0, 0.0]
+    assert data['command'] in text
     result = data['results'][1]
     assert result['metrics']['n_gt_rooms'] == 4 and result['n_points'] > 100_000
     assert result['seconds'] > 0 and result['peak_rss_bytes'] > 0

@@ -313,6 +313,7 @@ def run_benchmark(args: argparse.Namespace) -> int:
         _write_text(args.output / f'{stem}.md', text)
         _write_text(args.output / f'{stem}.json', json.dumps(
             {'suite': args.suite, 'tag': args.tag, 'command': command, 'commit': commit,
+             'shift': list(args.shift) if args.shift is not None else [0.0, 0.0, 0.0],
              'summary': summary,
              'params': params.to_dict(), 'results': results}, indent=1))
     except OSError as exc:
@@ -362,6 +363,8 @@ def _command_line(args) -> str:
         parts += ['--config', str(args.config)]
     for item in args.param:
         parts += ['--param', item]
+    if getattr(args, 'shift', None) is not None:
+        parts += ['--shift', ','.join(f'{v:g}' for v in args.shift)]
     if args.tag:
         parts += ['--tag', args.tag]
     if args.suite == 'synthetic' and args.points != 300_000:
