@@ -28,7 +28,8 @@ def _shift_of(data: dict) -> str:
 
 
 def _row(suite: str, phase: str, shift: str, values: list[float]) -> str:
-    return f'| {suite} | {phase} | {shift} | ' + ' | '.join(f'{v:.1f}' for v in values) + ' |'
+    cells = [f'{v:g}' if isinstance(v, int) else f'{v:.1f}' for v in values]
+    return f'| {suite} | {phase} | {shift} | ' + ' | '.join(cells) + ' |'
 
 
 def main(folder: str = 'docs/benchmark') -> int:
