@@ -178,3 +178,15 @@ def test_main_body_keeps_a_cloud_sparse_all_over():
     # points 3 m apart: every cube is its own cluster, so there is no main body to protect
     grid = np.stack(np.meshgrid(*[np.arange(0, 30, 3.0)] * 3, indexing='ij'), -1).reshape(-1, 3)
     assert voxel_grid.main_body(grid, 2.0, 0.01).all()
+
+
+def test_slab_split_between_ceiling_and_floor_bands():
+    rng = np.random.default_rng(8)
+    ceiling = rng.normal(2.50, 0.004, 5000)
+    floor = rng.normal(2.80, 0.004, 5000)
+    wall = rng.uniform(2.2, 3.2, 200)
+    z = np.concatenate([ceiling, floor, wall])
+    split = storeys._slab_split(z, 2.2, 2.9, 2.72)
+    assert 2.52 < split < 2.78
+    # nothing in the upper floor's voxel: the split falls back to the voxel's bottom
+    assert storeys._slab_split(ceiling, 2.2, 2.9, 2.72) == pytest.approx(2.72)

@@ -141,8 +141,10 @@ def _slab_split(z: np.ndarray, low: float, high: float, floor_low: float,
     counts, _ = np.histogram(z[(z >= low) & (z <= high)], bins=edges)
     first_floor_bin = max(0, int(np.searchsorted(edges, floor_low, side='right')) - 1)
     top = counts[first_floor_bin:]
+    if len(top) == 0 or top.max() == 0:
+        return float(floor_low)
     # the highest dense band of the floor voxel (a thin slab puts the ceiling below in it too)
-    surface = first_floor_bin + int(np.flatnonzero(top >= 0.3 * max(1, top.max()))[-1])
+    surface = first_floor_bin + int(np.flatnonzero(top >= 0.3 * top.max())[-1])
     dense = counts >= 0.1 * max(1, counts[surface])
     bottom = surface
     while bottom > 0 and dense[bottom - 1]:
