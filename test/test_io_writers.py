@@ -6,7 +6,7 @@ import numpy as np
 import open3d as o3d
 import pytest
 
-from room_segmentation.io import read_points, write_labelled_ply, write_labels_npy
+from room_segmentation.io import read_points, write_labelled_ply, write_labels_npy, write_ply
 from room_segmentation.io.axes import box_from_z_up, from_z_up, to_z_up
 from room_segmentation.render.palette import room_colours
 
@@ -51,6 +51,21 @@ def test_labelled_ply_reads_back_with_own_reader_and_open3d(tmp_path, labelled):
     cloud = o3d.io.read_point_cloud(str(tmp_path / 'r.ply'))
     np.testing.assert_array_equal(np.asarray(cloud.points), points)
     np.testing.assert_allclose(np.asarray(cloud.colors) * 255, room_colours(labels), atol=1e-6)
+
+
+def test_georeferenced_coordinates_are_written_as_double(tmp_path, labelled):
+    points, labels = labelled
+    utm = points + [512_345.678, 5_412_345.678, 312.5]        # float32 would round to 0.5 m
+    write_labelled_ply(tmp_path / 'r.ply', utm, labels)
+    head = (tmp_path / 'r.ply').read_bytes().split(b'end_header\n', 1)[0].decode()
+    assert 'property double x\n' in head and 'property int room_id\n' in head
+    np.testing.assert_array_equal(read_points(tmp_path / 'r.ply'), utm)
+    cloud = o3d.io.read_point_cloud(str(tmp_path / 'r.ply'))
+    np.testing.assert_array_equal(np.asarray(cloud.points), utm)
+    write_ply(tmp_path / 'p.ply', utm)
+    np.testing.assert_array_equal(read_points(tmp_path / 'p.ply'), utm)
+    write_ply(tmp_path / 'small.ply', points)                  # a local frame stays float32
+    assert b'property float x' in (tmp_path / 'small.ply').read_bytes()[:300]
 
 
 def test_labels_npy_is_int32(tmp_path, labelled):

@@ -214,7 +214,17 @@ def _check_points(points: np.ndarray) -> np.ndarray:
     return points
 
 
-def write_ply(path: str | Path, points: np.ndarray, *, double: bool = False,
+FLOAT32_SAFE_EXTENT = 8192.0
+"""Largest |coordinate| [m] that float32 stores to better than 1 mm (its spacing there)."""
+
+
+def needs_double(points: np.ndarray) -> bool:
+    """Whether float32 would round ``points`` : (N, 3) [m] by more than 1 mm (e.g. UTM)."""
+    finite = np.abs(points[np.isfinite(points)])
+    return bool(finite.size) and float(finite.max()) > FLOAT32_SAFE_EXTENT
+
+
+def write_ply(path: str | Path, points: np.ndarray, *, double: bool | None = None,
               comments: tuple[str, ...] = ()) -> None:
     """Write ``points`` as a binary little-endian PLY with only ``x``, ``y``, ``z``.
 
@@ -224,12 +234,15 @@ def write_ply(path: str | Path, points: np.ndarray, *, double: bool = False,
         Output file; written atomically (temporary file in the same folder, then replaced).
     points : (N, 3) ndarray [m]
         Positions.
-    double : bool
-        Store ``double`` instead of ``float`` coordinates.
+    double : bool or None
+        Store ``double`` instead of ``float`` coordinates; None = only when float32 would round
+        them by more than 1 mm (:func:`needs_double`: georeferenced clouds).
     comments : tuple of str
         Header comment lines.
     """
     points = _check_points(points)
+    if double is None:
+        double = needs_double(points)
     kind, code = ('double', '<f8') if double else ('float', '<f4')
     rows = np.empty(len(points), dtype=[('x', code), ('y', code), ('z', code)])
     for k, axis in enumerate('xyz'):
@@ -241,7 +254,10 @@ def write_ply(path: str | Path, points: np.ndarray, *, double: bool = False,
 
 
 def labelled_rows(points: np.ndarray, labels: np.ndarray) -> np.ndarray:
-    """Structured rows ``x, y, z`` (float32), ``room_id`` (int32), ``red, green, blue`` (uint8).
+    """Structured rows ``x, y, z``, ``room_id`` (int32), ``red, green, blue`` (uint8).
+
+    The coordinates are float32, or float64 when float32 would round them by more than 1 mm
+    (:func:`needs_double`).
 
     Parameters
     ----------
@@ -261,8 +277,9 @@ def labelled_rows(points: np.ndarray, labels: np.ndarray) -> np.ndarray:
         raise ValueError(f'labels must have shape ({len(points)},), got {labels.shape}')
     if labels.size and not np.issubdtype(labels.dtype, np.integer):
         raise ValueError(f'labels must be integers, got dtype {labels.dtype}')
+    code = '<f8' if needs_double(points) else '<f4'
     rows = np.empty(len(points), dtype=[
-        ('x', '<f4'), ('y', '<f4'), ('z', '<f4'), ('room_id', '<i4'),
+        ('x', code), ('y', code), ('z', code), ('room_id', '<i4'),
         ('red', 'u1'), ('green', 'u1'), ('blue', 'u1')])
     for k, axis in enumerate('xyz'):
         rows[axis] = points[:, k]
@@ -275,7 +292,8 @@ def labelled_rows(points: np.ndarray, labels: np.ndarray) -> np.ndarray:
 def write_labelled_ply(path: str | Path, points: np.ndarray, labels: np.ndarray) -> None:
     """Write a binary little-endian PLY coloured by room.
 
-    Each vertex has ``float x, y, z``, ``int room_id`` and ``uchar red, green, blue`` from
+    Each vertex has ``float x, y, z`` (``double`` for coordinates beyond 8 km, which float32
+    would round by more than 1 mm), ``int room_id`` and ``uchar red, green, blue`` from
     :func:`room_segmentation.render.palette.room_colours` (one colour per room, grey for -1).
 
     Parameters
@@ -295,7 +313,8 @@ def write_labelled_ply(path: str | Path, points: np.ndarray, labels: np.ndarray)
         When the file cannot be written (nothing is left behind).
     """
     rows = labelled_rows(points, labels)
-    properties = [('x', 'float'), ('y', 'float'), ('z', 'float'), ('room_id', 'int'),
+    kind = 'double' if rows.dtype['x'].itemsize == 8 else 'float'
+    properties = [('x', kind), ('y', kind), ('z', kind), ('room_id', 'int'),
                   ('red', 'uchar'), ('green', 'uchar'), ('blue', 'uchar')]
     header = _ply_header(len(rows), properties, ['room_id -1 = no room'])
     with atomic_path(path) as tmp, open(tmp, 'wb') as out:
