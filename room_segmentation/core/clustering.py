@@ -474,9 +474,13 @@ def _candidate_units(sig: list[int], seeded: np.ndarray, comp: np.ndarray, book:
         if seeded[ch + 1]:
             units += [(int(k), ch, *book.reps[k]) for k in _seeds_inside(book.seeds, comp, ch)]
         else:
-            units.append((-1, ch, int(cell_index[reps[ch]]),
-                          *(sight_points(ch)[0] if sight_points else (-1, -1))))
+            units.append((-1, ch, int(cell_index[reps[ch]]), *_main_sight_point(sight_points, ch)))
     return units
+
+
+def _main_sight_point(sight_points, child: int) -> tuple[int, int]:
+    """A child's first sight point (cell, z), or (-1, -1) when line-of-sight tests are off."""
+    return sight_points(child)[0] if sight_points else (-1, -1)
 
 
 def _seed_groups(groups: np.ndarray, units: list[tuple], comp: np.ndarray, book: _SeedBook,
@@ -498,8 +502,7 @@ def _seed_groups(groups: np.ndarray, units: list[tuple], comp: np.ndarray, book:
             book.seeds[in_group & (book.seeds < 0)] = old[0]
             continue
         best = max(new, key=lambda ch: peak[ch])
-        book.add(in_group, (int(cell_index[reps[best]]),
-                            *(sight_points(best)[0] if sight_points else (-1, -1))))
+        book.add(in_group, (int(cell_index[reps[best]]), *_main_sight_point(sight_points, best)))
 
 
 def _distinct_views(feat: CellFeatures, weak: list[int], strong: list[int],

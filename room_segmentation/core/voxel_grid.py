@@ -57,9 +57,10 @@ def main_body(points: np.ndarray, gap: float, min_fraction: float) -> np.ndarray
         when the kept clusters would hold less than half of the points (a cloud sparse all
         over for this ``gap``, or one in millimetres, has no main body to protect).
     """
-    from scipy.sparse import coo_array
     from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
+
+    from .cells import symmetric_graph
 
     n = len(points)
     if gap <= 0 or n == 0:
@@ -69,8 +70,7 @@ def main_body(points: np.ndarray, gap: float, min_fraction: float) -> np.ndarray
     if len(cubes) == 1:
         return np.ones(n, dtype=bool)
     pairs = cKDTree(cubes).query_pairs(np.sqrt(3.0) + 1e-6, output_type='ndarray')
-    m = len(cubes)
-    graph = coo_array((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(m, m))
+    graph = symmetric_graph(len(cubes), pairs[:, 0], pairs[:, 1], np.ones(len(pairs)))
     _, component = connected_components(graph, directed=False)
     size = np.bincount(component, weights=counts)
     keep_component = (size >= min_fraction * n) | (size == size.max())
@@ -196,7 +196,7 @@ def make_grid(points: np.ndarray, voxel_size: float, max_voxels: int,
     in the cloud's coordinates.  Either way dropping or adding far points never moves the
     voxels of the rest of the cloud (the corner moves by whole voxels).  Along z
     the layers are aligned to the floor: the lowest dense surface lies a quarter layer above
-    the bottom of a layer (see :func:`_floor_anchored_bottom`); a few stray points below the
+    the bottom of a layer (the floor of :func:`_floor_height`); a few stray points below the
     floor add layers but do not shift them.
 
     Parameters
