@@ -110,7 +110,11 @@ def test_result_contract(two_rooms):
     assert (interior & (seg.room_map < 0)).sum() <= 0.01 * interior.sum()
     assert [r.room_id for r in seg.rooms] == list(range(seg.n_rooms))
     for room in seg.rooms:
-        assert room.point_count == int((seg.labels == room.room_id).sum())
+        mine = points[seg.labels == room.room_id]
+        assert room.point_count == len(mine)
+        np.testing.assert_allclose(room.centroid, mine.mean(axis=0), rtol=0, atol=1e-9)
+        np.testing.assert_array_equal(room.bbox_min, mine.min(axis=0))
+        np.testing.assert_array_equal(room.bbox_max, mine.max(axis=0))
         assert room.area_m2 == pytest.approx((seg.room_map == room.room_id).sum()
                                              * seg.grid.voxel_size ** 2)
     names = [s.name for s in seg.stages]

@@ -134,6 +134,13 @@ def test_finite_points_keeps_finite_rows():
     np.testing.assert_array_equal(finite, pts[[0, 2, 4]])
 
 
+def test_finite_points_keeps_huge_finite_rows_whose_sum_overflows():
+    pts = np.array([[1e308, 1e308, 1e308], [1, np.nan, 1], [-1e308, -1e308, 0.0], [np.inf, 0, 0]])
+    finite, keep = finite_points(pts)
+    np.testing.assert_array_equal(keep, [True, False, True, False])
+    np.testing.assert_array_equal(finite, pts[[0, 2]])
+
+
 @pytest.mark.parametrize('bad', [np.zeros((4, 2)), np.zeros(6), np.array([['a', 'b', 'c']])])
 def test_finite_points_rejects_wrong_shape_or_dtype(bad):
     with pytest.raises(SegmentationError, match='points must be'):

@@ -230,18 +230,32 @@ def _superpixel_visibility(busy, grid, cells, top_z, superpixel, cell_pf, params
 
 def _room_facts(points: np.ndarray, labels: np.ndarray, room_map: np.ndarray,
                 voxel_size: float) -> list[Room]:
-    """Per-room point count, floor area, centroid and bounds."""
+    """Per-room point count, floor area, centroid and bounds.
+
+    Unbuffered per-label reductions (``ufunc.at``), three passes per axis over the points, not
+    one pass over all points per room (a 3e7-point floor has dozens of rooms).
+    """
     ids = np.unique(room_map[room_map >= 0])
-    area = np.bincount(room_map[room_map >= 0], minlength=int(ids.max()) + 1 if len(ids) else 0)
+    n_ids = int(ids.max()) + 1 if len(ids) else 0
+    area = np.bincount(room_map[room_map >= 0], minlength=n_ids)
+    slot = labels.astype(np.intp) + 1            # slot 0 gathers the unlabelled points
+    count = np.bincount(slot, minlength=n_ids + 1)[1:n_ids + 1]
+    total = np.zeros((n_ids + 1, 3))
+    low = np.full((n_ids + 1, 3), np.inf)
+    high = np.full((n_ids + 1, 3), -np.inf)
+    for axis in range(3):
+        column = points[:, axis]
+        np.add.at(total[:, axis], slot, column)
+        np.minimum.at(low[:, axis], slot, column)
+        np.maximum.at(high[:, axis], slot, column)
     rooms = []
     for rid in ids:
-        sel = labels == rid
-        if sel.any():
-            p = points[sel]
-            centroid, lo, hi = p.mean(axis=0), p.min(axis=0), p.max(axis=0)
+        n = int(count[rid])
+        if n:
+            centroid, lo, hi = total[rid + 1] / n, low[rid + 1], high[rid + 1]
         else:
             centroid = lo = hi = np.full(3, np.nan)
-        rooms.append(Room(room_id=int(rid), point_count=int(sel.sum()),
+        rooms.append(Room(room_id=int(rid), point_count=n,
                           area_m2=float(area[rid]) * voxel_size ** 2, centroid=centroid,
                           bbox_min=lo, bbox_max=hi))
     return rooms
