@@ -60,6 +60,8 @@ room_segmentation_node:
     pf_cap: 1.5  # 'persistence' only: PF above this counts as this (large rooms, clutter) [m]; 0 = off.
     passage_width: 1.2  # 'persistence' only: a dead-end passage narrower than this leading off a wider room is a room of its own (see passage_min_length) [m]; 0 = off.
     passage_min_length: 2.0  # 'persistence' only: and when it reaches at least this far from the wider room [m].
+    remote_distance: 1.0  # 'persistence' only: free space farther than this from every room seed that sees no seed's space is a room of its own (a corridor born with a room) [m]; 0 = off.
+    remote_min_area: 4.0  # 'persistence' only: least floor area of such a new room's remote space [m2].
     busy_neighbours: 10  # Each busy voxel takes the majority label of this many nearest labelled free voxels.
     busy_max_distance: 0.6  # A busy voxel farther than this from every labelled free voxel stays unlabelled [m].
     random_seed: 0  # Seed for every random choice (direction sampling, k-means initialisation).

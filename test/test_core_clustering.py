@@ -450,3 +450,51 @@ def test_persistence_joins_corridor_stretches_farther_apart_than_visibility_rang
     params = SegmentationParams(saddle_ratio=0.95, min_persistence=0.1)
     np.testing.assert_array_equal(cluster_cells(feat, params), 0)
     assert len(np.unique(cluster_cells(feat, params.replace(sight_test=False)))) == 2
+
+
+def corridor_born_with_a_room() -> tuple[CellFeatures, np.ndarray]:
+    """A hall, a room behind it and a corridor leaving the hall without narrowing.
+
+    The room is behind a 2 m opening under a lintel; the 1.8 m wide corridor has three side
+    rooms behind 0.9 m doors. The hall and the room meet at a saddle (1.08 m) above the
+    corridor's ridge (0.9 m), so the hall is seeded before the corridor joins it. Returns the
+    features and the free mask.
+    """
+    nz = 12
+    free = np.zeros((140, 45), dtype=bool)
+    free[1:26, 1:31] = True                 # the room behind the hall
+    free[26, 10:21] = True                  # the opening (lintel below)
+    free[27:57, 1:31] = True                # the hall
+    free[57:139, 11:21] = True              # the corridor
+    for x0 in (66, 91, 116):
+        free[x0:x0 + 20, 23:43] = True      # side rooms
+        free[x0 + 8:x0 + 13, 21:23] = True  # their doors
+    feat = mask_features(free, nz=nz)
+    feat.busy[26, 10:21, nz - 4:nz - 1] = True
+    return feat, free
+
+
+def labels_image(feat: CellFeatures, labels: np.ndarray, shape) -> np.ndarray:
+    image = np.full(shape, -1)
+    image[feat.cells[:, 0], feat.cells[:, 1]] = labels
+    return image
+
+
+def test_corridor_born_with_a_seeded_hall_is_a_room_of_its_own():
+    feat, free = corridor_born_with_a_room()
+    image = labels_image(feat, cluster_cells(feat, SegmentationParams(remote_distance=1.0)),
+                         free.shape)
+    corridor = np.unique(image[62:136, 12:20])
+    rooms = [np.unique(image[box]) for box in ((slice(4, 22), slice(5, 25)),
+                                              (slice(32, 52), slice(5, 25)))]
+    rooms += [np.unique(image[x0 + 3:x0 + 17, 26:40]) for x0 in (66, 91, 116)]
+    assert len(corridor) == 1 and all(len(r) == 1 for r in rooms)
+    assert len({int(corridor[0])} | {int(r[0]) for r in rooms}) == 6
+
+
+def test_without_remote_space_the_corridor_goes_to_the_rooms_at_its_doors():
+    feat, free = corridor_born_with_a_room()
+    image = labels_image(feat, cluster_cells(feat, SegmentationParams(remote_distance=0.0)),
+                         free.shape)
+    side = {int(np.unique(image[x0 + 3:x0 + 17, 26:40])[0]) for x0 in (66, 91, 116)}
+    assert side <= set(np.unique(image[62:136, 12:20]).tolist())

@@ -382,6 +382,8 @@ def cluster_persistence(feat: CellFeatures, graph, params,
         comp = prev.lab[ii, jj]
         for c in np.nonzero(~prev.seeded[1:])[0] + 1:
             book.add(comp == c, (-1, -1, -1))
+    if params.remote_distance > 0:
+        _seed_remote_space(feat, book, cell_index, raw, params, use_sight)
     grown, _ = grow_clusters(graph, book.seeds)
     return grown
 
@@ -551,6 +553,99 @@ def _distinct_views(feat: CellFeatures, weak: list[int], strong: list[int],
     return promoted
 
 
+def _seed_remote_space(feat: CellFeatures, book: _SeedBook, cell_index: np.ndarray,
+                       raw_pf: np.ndarray, params, use_sight: bool) -> None:
+    """Seed the free space that lies far from every room seed and sees none of their spaces.
+
+    A corridor that opens into a wider room without narrowing has no PF maximum of its own:
+    its PF ridge rises into that room, so the merge tree sees it born with the room and seeds
+    only the room's core. Its cells would go to whichever room's door is nearest. The interior
+    cells farther than ``remote_distance`` (along the free space) from every seed form
+    connected *remote* regions; those of at least ``min_room_area`` are candidate rooms, tested
+    against the seeds around them and against one another as at a saddle
+    (:func:`_close_pairs`: same view, or in sight and alike in width). A group of remote
+    regions close to no seed becomes a new seed; one close to a seed joins it (the next stretch
+    of a corridor seeded at a saddle, or the far end of a hall).
+    """
+    s = params.voxel_size
+    ii, jj = _image_index(feat)
+    free = cell_index >= 0
+    seeded = np.zeros(free.shape, dtype=bool)
+    seeded[ii, jj] = book.seeds >= 0
+    if not seeded.any():
+        return
+    steps = max(1, int(round(params.remote_distance / s)))
+    eight = np.ones((3, 3), dtype=bool)
+    reach = ndimage.binary_dilation(seeded, structure=eight, iterations=steps, mask=free)
+    regions, n = ndimage.label(free & ~reach, structure=eight)
+    if n == 0:
+        return
+    min_cells = max(1, int(round(params.min_room_area / s ** 2)))
+    area = np.bincount(regions.ravel(), minlength=n + 1)
+    region_of = regions[ii, jj]
+    units, masks = [], []
+    for r in np.nonzero(area[1:] >= min_cells)[0] + 1:
+        mine = np.nonzero(region_of == r)[0]
+        vis_cell = int(mine[np.argmax(feat.pf[mine])])
+        sight = (-1, -1)
+        if use_sight:
+            tops = feat.top_z[mine]
+            covered = tops[tops < feat.busy.shape[2] - 1]
+            sight = (int(mine[np.argmax(raw_pf[mine])]),
+                     int(np.median(covered if len(covered) else tops)))
+        units.append((-1, len(masks), vis_cell, *sight))
+        masks.append(region_of == r)
+    if not units:
+        return
+    near = ndimage.binary_dilation(np.isin(regions, np.nonzero(area[1:] >= min_cells)[0] + 1),
+                                   structure=eight, iterations=steps + 2, mask=free)
+    for k in np.unique(book.seeds[near[ii, jj] & (book.seeds >= 0)]):
+        if book.reps[k][0] >= 0:        # seeds of never-split components have no view
+            units.append((int(k), -1, *book.reps[k]))
+    n_units = len(units)
+    a, b = np.triu_indices(n_units, k=1)
+    remote = np.array([u[0] < 0 for u in units])
+    test = remote[a]                        # remote first: every pair with a remote unit
+    a, b = a[test], b[test]
+    close = _close_pairs(feat, units, a, b, params, raw_pf if use_sight else None)
+    graph = symmetric_graph(n_units, a[close], b[close], np.ones(int(close.sum())))
+    _, groups = csgraph.connected_components(graph, directed=False)
+    for g in np.unique(groups[remote]):
+        members = np.nonzero(groups == g)[0]
+        cells = np.logical_or.reduce([masks[units[m][1]] for m in members if remote[m]])
+        old = [units[m][0] for m in members if not remote[m]]
+        if old:                             # the next stretch of a seeded corridor or hall
+            book.seeds[cells & (book.seeds < 0)] = old[0]
+            continue
+        if cells.sum() * s ** 2 < params.remote_min_area:
+            continue                        # a nook the growth fills from its room
+        best = max((m for m in members if remote[m]), key=lambda m: feat.pf[units[m][2]])
+        book.add(cells, tuple(units[best][2:]))
+
+
+def _close_pairs(feat: CellFeatures, units: list[tuple], a: np.ndarray, b: np.ndarray, params,
+                 raw_pf: np.ndarray | None = None) -> np.ndarray:
+    """Whether candidates ``units[a[k]]`` and ``units[b[k]]`` are one space : (len(a),) bool.
+
+    The same view (D_vis below ``vis_merge_threshold``), or, with ``raw_pf``, in plain sight
+    and alike in width; see :func:`_see_each_other`.
+    """
+    close = np.zeros(len(a), dtype=bool)
+    if feat.visibility is not None and params.vis_merge_threshold > 0:
+        vis = feat.visibility[feat.superpixel[np.asarray([u[2] for u in units])]]
+        tot = vis[a].sum(axis=1) + vis[b].sum(axis=1)
+        close |= (visibility_distance(vis[a], vis[b]) < params.vis_merge_threshold) & (tot > 0)
+    if raw_pf is not None and feat.busy is not None:
+        sight = np.asarray([(u[3], u[4]) for u in units], dtype=np.int64)
+        peak = raw_pf[sight[:, 0]]
+        alike = np.minimum(peak[a], peak[b]) >= params.sight_peak_ratio * np.maximum(peak[a],
+                                                                                    peak[b])
+        test = alike & ~close
+        if test.any():
+            close[test] = _in_sight(feat, sight[a[test]], sight[b[test]], params.voxel_size)
+    return close
+
+
 def _see_each_other(feat: CellFeatures, units: list[tuple], params,
                     raw_pf: np.ndarray | None = None) -> np.ndarray:
     """Group candidate rooms that see the same space, or see each other.
@@ -581,19 +676,7 @@ def _see_each_other(feat: CellFeatures, units: list[tuple], params,
     """
     n = len(units)
     a, b = np.triu_indices(n, k=1)
-    close = np.zeros(len(a), dtype=bool)
-    if feat.visibility is not None and params.vis_merge_threshold > 0:
-        vis = feat.visibility[feat.superpixel[np.asarray([u[2] for u in units])]]
-        tot = vis[a].sum(axis=1) + vis[b].sum(axis=1)
-        close |= (visibility_distance(vis[a], vis[b]) < params.vis_merge_threshold) & (tot > 0)
-    if raw_pf is not None and feat.busy is not None:
-        sight = np.asarray([(u[3], u[4]) for u in units], dtype=np.int64)
-        peak = raw_pf[sight[:, 0]]
-        alike = np.minimum(peak[a], peak[b]) >= params.sight_peak_ratio * np.maximum(peak[a],
-                                                                                    peak[b])
-        test = alike & ~close
-        if test.any():
-            close[test] = _in_sight(feat, sight[a[test]], sight[b[test]], params.voxel_size)
+    close = _close_pairs(feat, units, a, b, params, raw_pf)
     graph = symmetric_graph(n, a[close], b[close], np.ones(int(close.sum())))
     _, groups = csgraph.connected_components(graph, directed=False)
     return relabel(groups)

@@ -134,6 +134,8 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     'pf_cap': Interval(float, 0.0, None),
     'passage_width': Interval(float, 0.0, 10.0),
     'passage_min_length': Interval(float, 0.0, None),
+    'remote_distance': Interval(float, 0.0, None),
+    'remote_min_area': Interval(float, 0.0, None),
     'vis_split_threshold': Interval(float, 0.0, 1.0),
     # 3.4 back to 3D
     'busy_neighbours': Interval(int, 1, 100),
@@ -266,6 +268,11 @@ class SegmentationParams:
     room of its own (see passage_min_length) [m]; 0 = off."""
     passage_min_length: float = 2.0
     """'persistence' only: and when it reaches at least this far from the wider room [m]."""
+    remote_distance: float = 1.0
+    """'persistence' only: free space farther than this from every room seed that sees no
+    seed's space is a room of its own (a corridor born with a room) [m]; 0 = off."""
+    remote_min_area: float = 4.0
+    """'persistence' only: least floor area of such a new room's remote space [m2]."""
 
     # --- §3.4 back to 3D --------------------------------------------------------------------
     busy_neighbours: int = 10
