@@ -498,3 +498,11 @@ def test_without_remote_space_the_corridor_goes_to_the_rooms_at_its_doors():
                          free.shape)
     side = {int(np.unique(image[x0 + 3:x0 + 17, 26:40])[0]) for x0 in (66, 91, 116)}
     assert side <= set(np.unique(image[62:136, 12:20]).tolist())
+
+
+def test_remote_space_needs_evidence_to_become_a_room():
+    _, free = corridor_born_with_a_room()
+    feat = mask_features(free)                  # no visibility, no busy grid: no sight test
+    with_remote = cluster_cells(feat, SegmentationParams(remote_distance=1.0))
+    without = cluster_cells(feat, SegmentationParams(remote_distance=0.0))
+    np.testing.assert_array_equal(with_remote, without)

@@ -565,8 +565,12 @@ def _seed_remote_space(feat: CellFeatures, book: _SeedBook, cell_index: np.ndarr
     against the seeds around them and against one another as at a saddle
     (:func:`_close_pairs`: same view, or in sight and alike in width). A group of remote
     regions close to no seed becomes a new seed; one close to a seed joins it (the next stretch
-    of a corridor seeded at a saddle, or the far end of a hall).
+    of a corridor seeded at a saddle, or the far end of a hall). Without visibility vectors and
+    line-of-sight tests there is no such evidence, and remote space is left to the growth.
     """
+    has_views = feat.visibility is not None and params.vis_merge_threshold > 0
+    if not (has_views or use_sight):
+        return                              # nothing to tell a corridor from a room's far end
     s = params.voxel_size
     ii, jj = _image_index(feat)
     free = cell_index >= 0
