@@ -571,45 +571,18 @@ def _seed_remote_space(feat: CellFeatures, book: _SeedBook, cell_index: np.ndarr
     has_views = feat.visibility is not None and params.vis_merge_threshold > 0
     if not (has_views or use_sight):
         return                              # nothing to tell a corridor from a room's far end
-    s = params.voxel_size
-    ii, jj = _image_index(feat)
-    free = cell_index >= 0
-    seeded = np.zeros(free.shape, dtype=bool)
-    seeded[ii, jj] = book.seeds >= 0
-    if not seeded.any():
+    masks = _remote_regions(feat, book.seeds, cell_index, params)
+    if not masks:
         return
-    steps = max(1, int(round(params.remote_distance / s)))
-    eight = np.ones((3, 3), dtype=bool)
-    reach = ndimage.binary_dilation(seeded, structure=eight, iterations=steps, mask=free)
-    regions, n = ndimage.label(free & ~reach, structure=eight)
-    if n == 0:
-        return
-    min_cells = max(1, int(round(params.min_room_area / s ** 2)))
-    area = np.bincount(regions.ravel(), minlength=n + 1)
-    region_of = regions[ii, jj]
-    units, masks = [], []
-    for r in np.nonzero(area[1:] >= min_cells)[0] + 1:
-        mine = np.nonzero(region_of == r)[0]
-        vis_cell = int(mine[np.argmax(feat.pf[mine])])
-        sight = (-1, -1)
-        if use_sight:
-            tops = feat.top_z[mine]
-            covered = tops[tops < feat.busy.shape[2] - 1]
-            sight = (int(mine[np.argmax(raw_pf[mine])]),
-                     int(np.median(covered if len(covered) else tops)))
-        units.append((-1, len(masks), vis_cell, *sight))
-        masks.append(region_of == r)
-    if not units:
-        return
-    near = ndimage.binary_dilation(np.isin(regions, np.nonzero(area[1:] >= min_cells)[0] + 1),
-                                   structure=eight, iterations=steps + 2, mask=free)
-    for k in np.unique(book.seeds[near[ii, jj] & (book.seeds >= 0)]):
+    units = [(-1, r, *_region_view(feat, np.nonzero(m)[0], raw_pf, use_sight))
+             for r, m in enumerate(masks)]
+    for k in _seeds_near(feat, book.seeds, np.logical_or.reduce(masks), cell_index, params):
         if book.reps[k][0] >= 0:        # seeds of never-split components have no view
             units.append((int(k), -1, *book.reps[k]))
     n_units = len(units)
     a, b = np.triu_indices(n_units, k=1)
     remote = np.array([u[0] < 0 for u in units])
-    test = remote[a]                        # remote first: every pair with a remote unit
+    test = remote[a]                        # remote units come first: every pair with one
     a, b = a[test], b[test]
     close = _close_pairs(feat, units, a, b, params, raw_pf if use_sight else None)
     graph = symmetric_graph(n_units, a[close], b[close], np.ones(int(close.sum())))
@@ -621,10 +594,73 @@ def _seed_remote_space(feat: CellFeatures, book: _SeedBook, cell_index: np.ndarr
         if old:                             # the next stretch of a seeded corridor or hall
             book.seeds[cells & (book.seeds < 0)] = old[0]
             continue
-        if cells.sum() * s ** 2 < params.remote_min_area:
+        if cells.sum() * params.voxel_size ** 2 < params.remote_min_area:
             continue                        # a nook the growth fills from its room
         best = max((m for m in members if remote[m]), key=lambda m: feat.pf[units[m][2]])
         book.add(cells, tuple(units[best][2:]))
+
+
+def _remote_regions(feat: CellFeatures, seeds: np.ndarray, cell_index: np.ndarray,
+                    params) -> list[np.ndarray]:
+    """Connected regions of cells farther than ``remote_distance`` from every seed.
+
+    The distance runs along the free space (a dilation of the seeds inside the interior cells,
+    8-neighbour steps); regions smaller than ``min_room_area`` are dropped.
+
+    Returns
+    -------
+    list of (C,) bool ndarray
+        One cell mask per region.
+    """
+    s = params.voxel_size
+    ii, jj = _image_index(feat)
+    free = cell_index >= 0
+    seeded = np.zeros(free.shape, dtype=bool)
+    seeded[ii, jj] = seeds >= 0
+    if not seeded.any():
+        return []
+    steps = max(1, int(round(params.remote_distance / s)))
+    eight = np.ones((3, 3), dtype=bool)
+    reach = ndimage.binary_dilation(seeded, structure=eight, iterations=steps, mask=free)
+    regions, n = ndimage.label(free & ~reach, structure=eight)
+    min_cells = max(1, int(round(params.min_room_area / s ** 2)))
+    area = np.bincount(regions.ravel(), minlength=n + 1)
+    region_of = regions[ii, jj]
+    return [region_of == r for r in np.nonzero(area[1:] >= min_cells)[0] + 1]
+
+
+def _seeds_near(feat: CellFeatures, seeds: np.ndarray, cells: np.ndarray, cell_index: np.ndarray,
+                params) -> np.ndarray:
+    """Ids of the seeds within ``remote_distance`` plus two cells of the ``cells`` mask."""
+    ii, jj = _image_index(feat)
+    image = np.zeros(cell_index.shape, dtype=bool)
+    image[ii, jj] = cells
+    steps = max(1, int(round(params.remote_distance / params.voxel_size))) + 2
+    near = ndimage.binary_dilation(image, structure=np.ones((3, 3), dtype=bool),
+                                   iterations=steps, mask=cell_index >= 0)[ii, jj]
+    return np.unique(seeds[near & (seeds >= 0)])
+
+
+def _region_view(feat: CellFeatures, cells: np.ndarray, raw_pf: np.ndarray,
+                 use_sight: bool) -> tuple[int, int, int]:
+    """(vis cell, sight cell, sight z) of a candidate made of ``cells`` (indices).
+
+    The vis cell is its capped-PF maximum; the sight cell its raw-PF maximum and the layer the
+    median top free voxel under a ceiling (as :func:`_sight_point`); (-1, -1) without sight.
+    """
+    vis_cell = int(cells[np.argmax(feat.pf[cells])])
+    if not use_sight:
+        return vis_cell, -1, -1
+    return vis_cell, int(cells[np.argmax(raw_pf[cells])]), _median_top(feat, feat.top_z[cells])
+
+
+def _median_top(feat: CellFeatures, tops: np.ndarray) -> int:
+    """Median of the top free voxel layers ``tops``, under a ceiling where there is one.
+
+    The grid's top layer (holes in the scanned ceiling) is left out unless nothing else is left.
+    """
+    covered = tops[tops < feat.busy.shape[2] - 1]
+    return int(np.median(covered if len(covered) else tops))
 
 
 def _close_pairs(feat: CellFeatures, units: list[tuple], a: np.ndarray, b: np.ndarray, params,
@@ -699,10 +735,7 @@ def _sight_point(feat: CellFeatures, sight_reps: np.ndarray, child: int,
     -------
     (cell, z) : tuple of int
     """
-    tops = feat.top_z[cell_comp == child + 1]
-    covered = tops[tops < feat.busy.shape[2] - 1]
-    z = int(np.median(covered if len(covered) else tops))
-    return int(sight_reps[child]), z
+    return int(sight_reps[child]), _median_top(feat, feat.top_z[cell_comp == child + 1])
 
 
 def _child_sight_points(feat: CellFeatures, sight_reps, comp: np.ndarray, seeded: np.ndarray,
