@@ -9,6 +9,9 @@ Two variants share the distance of Eq. (2) and the final growth step:
   significant maxima of the PF map, found on its merge tree (the level-set tree HDBSCAN builds
   from a density, with the PF value as the density); a doorway is a saddle.
 
+In the persistence variant, free space far from every seed that is one space with none of
+them (a corridor born inside a room's component) is seeded too before the growth.
+
 Both end by growing the clusters over all interior cells along shortest Eq. (2) paths on the
 8-neighbour cell graph (multi-source Dijkstra), so labels never jump through walls, and by merging
 rooms smaller than ``min_room_area`` into their neighbour; the persistence variant then splits
@@ -315,8 +318,9 @@ def cluster_persistence(feat: CellFeatures, graph, params,
     (§3.2). Shallow children are promoted by :func:`_distinct_views`. When two or more such groups
     remain, each becomes a room seed (the cells it had just above the saddle); a child that
     joins a seed made at an earlier saddle (the next stretch of a corridor) takes that seed's
-    label. A component that never took part in a split is a seed as a whole. Seeds then grow
-    along Eq. (2) paths.
+    label. A component that never took part in a split is a seed as a whole. Free space far
+    from every seed is then seeded by :func:`_seed_remote_space`, and the seeds grow along
+    Eq. (2) paths.
 
     In rooms wider than about twice their height the anisotropic PF saturates at the distance
     to the ceiling, and there furniture lowers the stack maximum by its own height (the free
