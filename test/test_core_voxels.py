@@ -4,7 +4,14 @@ import numpy as np
 import pytest
 
 from room_segmentation.core import SegmentationError, VoxelGrid
-from room_segmentation.core.voxel_grid import finite_points, make_grid, occupancy, voxel_indices
+from room_segmentation.core.voxel_grid import (
+    cell_keys,
+    column_bounds,
+    finite_points,
+    make_grid,
+    occupancy,
+    voxel_indices,
+)
 
 
 def test_grid_spans_the_bounding_box():
@@ -145,3 +152,15 @@ def test_finite_points_keeps_huge_finite_rows_whose_sum_overflows():
 def test_finite_points_rejects_wrong_shape_or_dtype(bad):
     with pytest.raises(SegmentationError, match='points must be'):
         finite_points(bad)
+
+
+def test_cell_keys_and_bounds_against_brute_force():
+    rng = np.random.default_rng(4)
+    pts = rng.uniform(-3.0, 9.0, (5000, 3))
+    lo, hi = column_bounds(pts)
+    np.testing.assert_array_equal(lo, pts.min(axis=0))
+    np.testing.assert_array_equal(hi, pts.max(axis=0))
+    origin, cell, dims = np.array([-1.0, 0.5, -2.0]), 0.37, (20, 17, 25)
+    ijk = np.clip(np.floor((pts - origin) / cell).astype(np.int64), 0, np.array(dims) - 1)
+    np.testing.assert_array_equal(cell_keys(pts, origin, cell, dims),
+                                  np.ravel_multi_index(tuple(ijk.T), dims))
