@@ -100,7 +100,7 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
                                     if len(keep) else 'the cloud is empty')
         body = voxel_grid.main_body(pts, params.outlier_gap, params.outlier_min_fraction)
         if not body.all():
-            keep[np.flatnonzero(keep)[~body]] = False
+            keep[keep] = body
             pts = pts[body]
             if progress is not None:
                 progress(f'{int((~body).sum())} outlier points far from the main body are '
@@ -196,7 +196,7 @@ def _one_storey(pts, keep, found, params):
             f'storey(s) (floors at z = {floors} m)')
     inside = found.index_of(pts[:, 2]) == params.storey
     keep = keep.copy()
-    keep[np.flatnonzero(keep)[~inside]] = False
+    keep[keep] = inside
     pts = pts[inside]
     if len(pts) < params.min_points:
         raise SegmentationError(f'storey {params.storey} has {len(pts)} points; at least '

@@ -179,8 +179,14 @@ def _floor_height(z: np.ndarray, bin_size: float = 0.01, dense_share: float = 0.
     n_bins = int(np.floor(float(z.max()) / bin_size) - first) + 1
     if n_bins > 10_000_000:                       # absurd heights: no floor to look for
         return zmin
-    index = np.clip((np.floor(z / bin_size) - first).astype(np.int64), 0, n_bins - 1)
-    counts = np.bincount(index, minlength=n_bins)
+    counts = np.zeros(n_bins, dtype=np.int64)
+    chunk = 1 << 18 if n_bins <= 100_000 else len(z)      # cache-sized blocks of points
+    for start in range(0, len(z), chunk):
+        part = z[start:start + chunk] / bin_size
+        np.floor(part, out=part)
+        part -= first
+        index = np.clip(part.astype(np.int64), 0, n_bins - 1)
+        counts += np.bincount(index, minlength=n_bins)
     return float((first + np.flatnonzero(counts >= dense_share * counts.max())[0]) * bin_size)
 
 
