@@ -623,9 +623,9 @@ def _remote_regions(feat: CellFeatures, seeds: np.ndarray, cell_index: np.ndarra
     seeded[ii, jj] = seeds >= 0
     if not seeded.any():
         return []
-    steps = max(1, int(round(params.remote_distance / s)))
     eight = np.ones((3, 3), dtype=bool)
-    reach = ndimage.binary_dilation(seeded, structure=eight, iterations=steps, mask=free)
+    reach = ndimage.binary_dilation(seeded, structure=eight, iterations=_remote_steps(params),
+                                    mask=free)
     regions, n = ndimage.label(free & ~reach, structure=eight)
     min_cells = max(1, int(round(params.min_room_area / s ** 2)))
     area = np.bincount(regions.ravel(), minlength=n + 1)
@@ -639,10 +639,15 @@ def _seeds_near(feat: CellFeatures, seeds: np.ndarray, cells: np.ndarray, cell_i
     ii, jj = _image_index(feat)
     image = np.zeros(cell_index.shape, dtype=bool)
     image[ii, jj] = cells
-    steps = max(1, int(round(params.remote_distance / params.voxel_size))) + 2
     near = ndimage.binary_dilation(image, structure=np.ones((3, 3), dtype=bool),
-                                   iterations=steps, mask=cell_index >= 0)[ii, jj]
+                                   iterations=_remote_steps(params) + 2,
+                                   mask=cell_index >= 0)[ii, jj]
     return np.unique(seeds[near & (seeds >= 0)])
+
+
+def _remote_steps(params) -> int:
+    """``remote_distance`` in 8-neighbour cell steps (at least one)."""
+    return max(1, int(round(params.remote_distance / params.voxel_size)))
 
 
 def _region_view(feat: CellFeatures, cells: np.ndarray, raw_pf: np.ndarray,

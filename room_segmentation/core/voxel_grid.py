@@ -167,16 +167,17 @@ def _bin_cubes(points: np.ndarray, lo: np.ndarray, dims: np.ndarray, gap: float
     return cubes.astype(np.int64), cube_of.ravel(), counts
 
 
-def _floor_height(z: np.ndarray, bin_size: float = 0.01, dense_share: float = 0.2) -> float:
+def _floor_height(z: np.ndarray, zmin: float, zmax: float, bin_size: float = 0.01,
+                  dense_share: float = 0.2) -> float:
     """Height [m] of the floor: the bottom of the lowest dense ``bin_size`` of height.
 
     Dense = at least ``dense_share`` of the points of the densest bin (floor and ceiling are
     the densest horizontal surfaces of an indoor scan).  Bins lie at multiples of
-    ``bin_size``, so the answer does not depend on stray points below the floor.
+    ``bin_size``, so the answer does not depend on stray points below the floor.  ``zmin`` and
+    ``zmax`` are the bounds of ``z`` (the caller has them already).
     """
-    zmin = float(z.min())
     first = np.floor(zmin / bin_size)
-    n_bins = int(np.floor(float(z.max()) / bin_size) - first) + 1
+    n_bins = int(np.floor(zmax / bin_size) - first) + 1
     if n_bins > 10_000_000:                       # absurd heights: no floor to look for
         return zmin
     counts = np.zeros(n_bins, dtype=np.int64)
@@ -285,7 +286,7 @@ def make_grid(points: np.ndarray, voxel_size: float, max_voxels: int,
     """
     lo = np.empty(3)
     low, hi = column_bounds(points)
-    floor = _floor_height(points[:, 2])
+    floor = _floor_height(points[:, 2], float(low[2]), float(hi[2]))
     offset = _wall_phase(points, floor, voxel_size) if phase == 'walls' else np.zeros(2)
     lo[:2] = np.floor((low[:2] - offset) / voxel_size) * voxel_size + offset
     lo[:2] = np.minimum(lo[:2], low[:2])
