@@ -53,9 +53,10 @@ room_segmentation_node:
     min_room_area: 1.0  # Rooms smaller than this floor area are merged into their neighbour [m2].
     saddle_ratio: 0.8  # 'persistence' only: two PF peaks are separate rooms when saddle < ratio * lower peak.
     min_persistence: 0.25  # 'persistence' only: and when lower peak - saddle exceeds this [m].
-    vis_merge_threshold: 0.25  # 'persistence' only: peaks whose D_vis (Eq. (3)) is below this are one room; 0 = off.
+    vis_merge_threshold: 0.0  # 'persistence' only: peaks whose D_vis (Eq. (3)) is below this are one room; 0 = off.
     sight_test: true  # 'persistence' only: peaks whose most open cells see each other under the ceiling are one space (see sight_peak_ratio), and a shallow peak in sight of another is no room.
     sight_peak_ratio: 0.8  # 'persistence' only: two peaks in sight are one room when lower / higher >= this.
+    sight_narrowing_ratio: 0.3  # 'persistence' only: two peaks in sight stay two rooms when the line between them narrows below this fraction of the lower peak (wide spaces joined by a door-wide gap); 0 = off.
     vis_split_threshold: 0.8  # 'persistence' only: a shallow peak whose D_vis to its neighbours exceeds this is a room.
     pf_cap: 1.5  # 'persistence' only: PF above this counts as this (large rooms, clutter) [m]; 0 = off.
     passage_width: 1.2  # 'persistence' only: a dead-end passage narrower than this leading off a wider room is a room of its own (see passage_min_length) [m]; 0 = off.

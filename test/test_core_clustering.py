@@ -221,7 +221,7 @@ def test_peaks_that_see_the_same_space_are_one_room():
     # superpixel 3 sees nothing: no evidence, never grouped
     feat = _clustering.CellFeatures(cells=cells, xy=cells * 0.18, pf=np.ones(4),
                                    superpixel=np.arange(4), visibility=vis)
-    params = SegmentationParams()
+    params = SegmentationParams(vis_merge_threshold=0.25)   # the D_vis merge is opt-in
     units = [(-1, k, k, k, 0) for k in range(4)]     # (seed, child, vis cell, sight cell, z)
     groups = _clustering._see_each_other(feat, units, params)
     assert groups[0] == groups[1]
@@ -506,3 +506,35 @@ def test_remote_space_needs_evidence_to_become_a_room():
     with_remote = cluster_cells(feat, SegmentationParams(remote_distance=1.0))
     without = cluster_cells(feat, SegmentationParams(remote_distance=0.0))
     np.testing.assert_array_equal(with_remote, without)
+
+
+def test_spaces_in_sight_through_a_door_wide_gap_stay_apart():
+    # two wide spaces (raw PF 1.5 m) at either end of a line of cells; a wall at i = 10
+    # with an opening three voxels wide lets a sight beam through at the ceiling
+    busy = np.zeros((21, 9, 4), dtype=bool)
+    busy[10, :, :] = True
+    busy[10, 3:6, :] = False
+    interior = np.ones((21, 9), dtype=bool)
+    interior[6, 4] = False              # a column without interior (furniture) on the line
+    cells = np.argwhere(interior)
+    feat = CellFeatures(cells=cells, xy=(cells + 0.5) * S, pf=np.ones(len(cells)),
+                        superpixel=np.arange(len(cells)), visibility=None,
+                        top_z=np.full(len(cells), 2), busy=busy)
+    a, b = cell_at(feat, 2, 4), cell_at(feat, 18, 4)
+    units = [(-1, 0, a, a, 2), (-1, 1, b, b, 2)]
+    params = SegmentationParams()
+    raw = np.full(len(cells), 1.5)
+    gap = cells[:, 0] == 10
+    raw[gap] = 0.3                      # a door-wide gap: the line narrows to a fifth
+    i, j = np.array([0]), np.array([1])
+    assert not _clustering._close_pairs(feat, units, i, j, params, raw).any()
+    assert _clustering._close_pairs(feat, units, i, j, params.replace(sight_narrowing_ratio=0.0),
+                                    raw).all()
+    # a corridor narrowed by cupboards to 0.6 of its width is one space
+    raw[gap] = 0.9
+    assert _clustering._close_pairs(feat, units, i, j, params, raw).all()
+    # the narrowest interior cell on each line (the column without interior is left out)
+    raw[cell_at(feat, 5, 4)] = 0.7
+    narrowest = _clustering._narrowest_between(feat, raw, np.array([a, a, a]),
+                                               np.array([b, a, cell_at(feat, 7, 4)]))
+    np.testing.assert_allclose(narrowest, [0.7, 1.5, 0.7])

@@ -134,3 +134,22 @@ def test_whole_voxel_shift_changes_nothing_and_sub_voxel_shift_is_scored():
         assert whole[key] == pytest.approx(base[key], abs=0.2)
     half = run_case(case, params, shift=(0.125, 0.0625, 0.0)).to_dict()['metrics']
     assert half['n_gt_rooms'] == base['n_gt_rooms'] and half['iou_mean_gt'] > 70
+
+
+def test_quality_bars_compare_the_unrounded_mean():
+    from room_segmentation.evaluation.benchmark import check_bars, summarize
+
+    def result(iou):
+        metrics = {key: 90.0 for key in ('precision_micro', 'precision_macro', 'recall_micro',
+                                         'recall_macro', 'room_error_rate')}
+        metrics.update(iou_mean_gt=iou, ari=None, n_gt_rooms=10, n_pred_rooms=10,
+                       room_errors=1)
+        return {'metrics': metrics, 'seconds': 1.0, 'peak_rss_bytes': 2 ** 20}
+
+    # per-map IoU whose mean is 77.995: shown as 78.0 to one decimal, still under the bar
+    summary = summarize([result(77.99), result(78.0)])
+    assert summary['iou_mean_gt'] == pytest.approx(77.995)
+    verdict = {key: ok for key, _, _, _, ok in check_bars('rose2', summary)}
+    assert verdict == {'precision_micro': True, 'recall_micro': False, 'iou_mean_gt': False}
+    summary = summarize([result(78.0), result(78.0)])
+    assert {key: ok for key, _, _, _, ok in check_bars('rose2', summary)}['iou_mean_gt']

@@ -312,8 +312,9 @@ def cluster_persistence(feat: CellFeatures, graph, params,
     below ``saddle_ratio`` times its peak, and it covers at least min_room_area / 4 at that
     level. Significant children whose peaks see the same space (D_vis of Eq. (3) between their
     top free voxels below ``vis_merge_threshold``), or whose most open cells (the maxima of
-    ``raw_pf``, the uncapped PF) see each other under the ceiling and are alike in width
-    (``sight_test``, ``sight_peak_ratio``), are one room narrowed by furniture, not two rooms
+    ``raw_pf``, the uncapped PF) see each other under the ceiling, are alike in width and are
+    not joined through a door-wide gap (``sight_test``, ``sight_peak_ratio``,
+    ``sight_narrowing_ratio``), are one room narrowed by furniture, not two rooms
     behind a door: a lintel or a wall above a doorway hides one side's ceiling from the other
     (§3.2). Shallow children are promoted by :func:`_distinct_views`. When two or more such groups
     remain, each becomes a room seed (the cells it had just above the saddle); a child that
@@ -691,8 +692,37 @@ def _close_pairs(feat: CellFeatures, units: list[tuple], a: np.ndarray, b: np.nd
                                                                                     peak[b])
         test = alike & ~close
         if test.any():
-            close[test] = _in_sight(feat, sight[a[test]], sight[b[test]], params.voxel_size)
+            seen = _in_sight(feat, sight[a[test]], sight[b[test]], params.voxel_size)
+            if params.sight_narrowing_ratio > 0 and seen.any():
+                narrowest = _narrowest_between(feat, raw_pf, sight[a[test], 0], sight[b[test], 0])
+                low = np.minimum(peak[a[test]], peak[b[test]])
+                seen &= narrowest >= params.sight_narrowing_ratio * low
+            close[test] = seen
     return close
+
+
+def _narrowest_between(feat: CellFeatures, raw_pf: np.ndarray, a: np.ndarray,
+                       b: np.ndarray) -> np.ndarray:
+    """Lowest raw PF [m] on the straight line from cell ``a[k]`` to cell ``b[k]`` : (M,) float.
+
+    The PF of a cell is about its distance to the nearest obstacle (§3.2), so this is half the
+    width of the narrowest gap the line passes. Only interior cells count (a line crosses
+    columns without interior under furniture and where the scan has holes); a line over no
+    interior cell gets +inf.
+    """
+    i0, j0 = feat.cells.min(axis=0)
+    shape = tuple(feat.cells.max(axis=0) - (i0, j0) + 1)
+    image = np.full(shape, np.inf)
+    image[feat.cells[:, 0] - i0, feat.cells[:, 1] - j0] = raw_pf
+    src = feat.cells[a].astype(np.float64)
+    d = feat.cells[b] - src
+    n = np.ceil(2.0 * np.abs(d).max(axis=1)).astype(np.int64) + 1
+    out = np.empty(len(a))
+    for k in range(len(a)):
+        f = np.linspace(0.0, 1.0, n[k] + 1)[:, None]
+        ij = np.rint(src[k] + f * d[k]).astype(np.int64) - (i0, j0)
+        out[k] = image[ij[:, 0], ij[:, 1]].min()
+    return out
 
 
 def _see_each_other(feat: CellFeatures, units: list[tuple], params,
@@ -703,10 +733,12 @@ def _see_each_other(feat: CellFeatures, units: list[tuple], params,
     agree (D_vis of Eq. (3) below ``vis_merge_threshold``; two cells that see nothing at all
     are no evidence). With ``raw_pf`` (the line-of-sight test on), they are one room too when
     their most open cells see each other (:func:`_in_sight`) and their raw PF peaks are alike
-    (the lower at least ``sight_peak_ratio`` of the higher): the stretches of one corridor,
-    split by the bumps its doors and cupboards make in the PF, have about the same width and
-    lie in plain sight of one another; a room seen from a corridor through a wide opening is
-    wider than the corridor, and stays a room.
+    (the lower at least ``sight_peak_ratio`` of the higher) and the line between them does not
+    narrow below ``sight_narrowing_ratio`` of the lower peak (:func:`_narrowest_between`): the
+    stretches of one corridor, split by the bumps its doors and cupboards make in the PF, have
+    about the same width and lie in plain sight of one another; a room seen from a corridor
+    through a wide opening is wider than the corridor, and stays a room; two wide rooms in
+    sight through a gap a door wide are two rooms.
 
     Parameters
     ----------

@@ -131,6 +131,7 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     'vis_merge_threshold': Interval(float, 0.0, 1.0),
     'sight_test': Boolean(),
     'sight_peak_ratio': Interval(float, 0.0, 1.0),
+    'sight_narrowing_ratio': Interval(float, 0.0, 1.0),
     'pf_cap': Interval(float, 0.0, None),
     'passage_width': Interval(float, 0.0, 10.0),
     'passage_min_length': Interval(float, 0.0, None),
@@ -252,13 +253,16 @@ class SegmentationParams:
     """'persistence' only: two PF peaks are separate rooms when saddle < ratio * lower peak."""
     min_persistence: float = 0.25
     """'persistence' only: and when lower peak - saddle exceeds this [m]."""
-    vis_merge_threshold: float = 0.25
+    vis_merge_threshold: float = 0.0
     """'persistence' only: peaks whose D_vis (Eq. (3)) is below this are one room; 0 = off."""
     sight_test: bool = True
     """'persistence' only: peaks whose most open cells see each other under the ceiling are one
     space (see sight_peak_ratio), and a shallow peak in sight of another is no room."""
     sight_peak_ratio: float = 0.8
     """'persistence' only: two peaks in sight are one room when lower / higher >= this."""
+    sight_narrowing_ratio: float = 0.3
+    """'persistence' only: two peaks in sight stay two rooms when the line between them narrows
+    below this fraction of the lower peak (wide spaces joined by a door-wide gap); 0 = off."""
     vis_split_threshold: float = 0.8
     """'persistence' only: a shallow peak whose D_vis to its neighbours exceeds this is a room."""
     pf_cap: float = 1.5

@@ -233,7 +233,7 @@ def summarize(results: list[dict]) -> dict:
         return out
     for key in _MEAN_KEYS:
         vals = [r['metrics'][key] for r in scored if r['metrics'][key] is not None]
-        out[key] = round(float(np.mean(vals)), 2) if vals else None
+        out[key] = float(np.mean(vals)) if vals else None   # unrounded: bars compare it
     gt_rooms = sum(r['metrics']['n_gt_rooms'] for r in scored)
     errors = sum(r['metrics']['room_errors'] for r in scored)
     out['n_gt_rooms'] = gt_rooms
@@ -277,7 +277,7 @@ def markdown_report(suite: str, results: list[dict], summary: dict, command: str
     if bars:
         lines += ['## Quality bars', '', '| metric | bar | measured | |', '|---|---|---|---|']
         for key, op, bar, value, ok in bars:
-            lines.append(f'| {key} | {op} {bar:g} | {_fmt(value, 2)} | '
+            lines.append(f'| {key} | {op} {bar:g} | {_fmt(value, 3)} | '
                          f'{"pass" if ok else "FAIL"} |')
         lines.append('')
     lines += ['## Overall', '', '| maps | rooms true | rooms found | room errors | error rate '

@@ -319,15 +319,22 @@ def run_benchmark(args: argparse.Namespace) -> int:
     except OSError as exc:
         return _error(f'cannot write the results: {exc}')
     bars = check_bars(args.suite, summary)
+    figure = {key: _figure(summary.get(key)) for key in
+              ('room_error_rate_pooled', 'precision_micro', 'recall_micro', 'iou_mean_gt')}
     print(f'{args.suite}: {summary.get("scored", 0)} maps, room error rate '
-          f'{summary.get("room_error_rate_pooled", "-")} %, precision micro '
-          f'{summary.get("precision_micro", "-")}, recall micro {summary.get("recall_micro", "-")}'
-          f', IoU mean gt {summary.get("iou_mean_gt", "-")}; '
+          f'{figure["room_error_rate_pooled"]} %, precision micro '
+          f'{figure["precision_micro"]}, recall micro {figure["recall_micro"]}'
+          f', IoU mean gt {figure["iou_mean_gt"]}; '
           + ', '.join(f'{k} {"pass" if ok else "FAIL"}' for k, _, _, _, ok in bars)
           + f' -> {args.output / (stem + ".md")}')
     if args.check and not all(ok for *_, ok in bars):
         return 3
     return 0
+
+
+def _figure(value) -> str:
+    """A summary figure for the one-line report: three decimals (bars compare unrounded)."""
+    return '-' if value is None else f'{value:.3f}'
 
 
 def _picture_names(cases, spec: str) -> set[str]:
@@ -339,14 +346,21 @@ def _picture_names(cases, spec: str) -> set[str]:
 
 
 def _git_commit() -> str:
+    """Short hash of the checkout the package runs from; '+changes' when its code is edited."""
     import subprocess
 
+    package = Path(__file__).resolve().parents[1]
     try:
         out = subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], capture_output=True,
-                             text=True, timeout=10, cwd=Path(__file__).resolve().parent)
+                             text=True, timeout=10, cwd=package)
+        edited = subprocess.run(['git', 'status', '--porcelain', '--', '.'],
+                                capture_output=True, text=True, timeout=10, cwd=package)
     except (OSError, subprocess.SubprocessError):
         return 'unknown'
-    return out.stdout.strip() or 'unknown'
+    commit = out.stdout.strip()
+    if not commit or out.returncode != 0:
+        return 'unknown'
+    return commit + ('+changes' if edited.stdout.strip() else '')
 
 
 def _relative(target: Path, start: Path) -> str:
