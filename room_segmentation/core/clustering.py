@@ -693,11 +693,12 @@ def _close_pairs(feat: CellFeatures, units: list[tuple], a: np.ndarray, b: np.nd
         test = alike & ~close
         if test.any():
             seen = _in_sight(feat, sight[a[test]], sight[b[test]], params.voxel_size)
-            if params.sight_narrowing_ratio > 0 and seen.any():
-                narrowest = _narrowest_between(feat, raw_pf, sight[a[test], 0], sight[b[test], 0])
-                low = np.minimum(peak[a[test]], peak[b[test]])
-                seen &= narrowest >= params.sight_narrowing_ratio * low
             close[test] = seen
+            if params.sight_narrowing_ratio > 0 and seen.any():
+                k = np.flatnonzero(test)[seen]              # pairs in sight: their gaps
+                narrowest = _narrowest_between(feat, raw_pf, sight[a[k], 0], sight[b[k], 0])
+                low = np.minimum(peak[a[k]], peak[b[k]])
+                close[k] = narrowest >= params.sight_narrowing_ratio * low
     return close
 
 
