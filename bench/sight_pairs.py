@@ -2,7 +2,7 @@
 """How narrow the line between two candidate rooms joined by the line-of-sight test gets.
 
     .venv/bin/python bench/sight_pairs.py [--suite rose2] [--maps a,b,...] [--data DIR]
-        [--param sight_narrowing_ratio=0]
+        [--config PARAMS.yaml] [--param sight_narrowing_ratio=0]
 
 Runs ``segment_rooms`` on the suite's scans and records every pair of candidates that the
 line-of-sight test of the persistence clustering joins (docs/method.md), with the lowest
@@ -23,17 +23,9 @@ import argparse
 
 import numpy as np
 
-from room_segmentation.core import SegmentationParams, clustering, segment_rooms
+from room_segmentation.core import clustering, segment_rooms
+from room_segmentation.evaluation.commands import _params
 from room_segmentation.evaluation.suites import build_suite
-
-
-def _value(text: str):
-    for kind in (int, float):
-        try:
-            return kind(text)
-        except ValueError:
-            pass
-    return {'true': True, 'false': False}.get(text.lower(), text)
 
 
 def _recorder(pairs: list):
@@ -65,11 +57,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--suite', default='rose2')
     ap.add_argument('--maps', default='', help='comma-separated case names (default: all)')
     ap.add_argument('--data', default=None)
+    ap.add_argument('--config', default=None, help='parameters YAML (default: the defaults)')
     ap.add_argument('--param', action='append', default=[], metavar='NAME=VALUE')
     args = ap.parse_args(argv)
-    params = SegmentationParams().replace(
-        **{k: _value(v) for k, v in (p.split('=', 1) for p in args.param)})
-    wanted = [m for m in args.maps.split(',') if m]
+    params = _params(args)                          # as `room-segmentation benchmark` reads them
+    wanted = [m for m in args.maps.split(',') if m]    # exact names (the CLI matches prefixes)
     cases = [c for c in build_suite(args.suite, args.data) if not wanted or c.name in wanted]
     kinds: dict[str, list[float]] = {'one room': [], 'two rooms': [], 'an end in no room': []}
     pairs: list = []

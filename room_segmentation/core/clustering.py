@@ -437,15 +437,21 @@ def _level_images(feat: CellFeatures, raw_pf: np.ndarray | None):
     cell_index : 2D int64 ndarray
         Index of the cell at every pixel, -1 outside.
     """
-    ii, jj = _image_index(feat)
-    shape = (int(ii.max()) + 1, int(jj.max()) + 1)
-    image = np.full(shape, -np.inf)
-    image[ii, jj] = feat.pf
-    raw_image = np.full(shape, -np.inf)
-    raw_image[ii, jj] = feat.pf if raw_pf is None else raw_pf
-    cell_index = np.full(shape, -1, dtype=np.int64)
-    cell_index[ii, jj] = np.arange(len(feat.pf))
+    image = _cell_image(feat, feat.pf, -np.inf)
+    raw_image = _cell_image(feat, feat.pf if raw_pf is None else raw_pf, -np.inf)
+    cell_index = _cell_image(feat, np.arange(len(feat.pf)), -1, np.int64)
     return image, raw_image, cell_index
+
+
+def _cell_image(feat: CellFeatures, values: np.ndarray, fill, dtype=np.float64) -> np.ndarray:
+    """Per-cell ``values`` (C,) on the cells' bounding box, ``fill`` elsewhere : 2D ndarray.
+
+    Pixel (i, j) is cell position :func:`_image_index`; the image has ``dtype``.
+    """
+    ii, jj = _image_index(feat)
+    image = np.full((int(ii.max()) + 1, int(jj.max()) + 1), fill, dtype=dtype)
+    image[ii, jj] = values
+    return image
 
 
 def _significant_children(feat: CellFeatures, children: np.ndarray, t: float, prev: _Level,
@@ -573,8 +579,7 @@ def _seed_remote_space(feat: CellFeatures, book: _SeedBook, cell_index: np.ndarr
     of a corridor seeded at a saddle, or the far end of a hall). Without visibility vectors and
     line-of-sight tests there is no such evidence, and remote space is left to the growth.
     """
-    has_views = feat.visibility is not None and params.vis_merge_threshold > 0
-    if not (has_views or use_sight):
+    if not (_uses_views(feat, params) or use_sight):
         return                              # nothing to tell a corridor from a room's far end
     masks = _remote_regions(feat, book.seeds, cell_index, params)
     if not masks:
@@ -681,7 +686,7 @@ def _close_pairs(feat: CellFeatures, units: list[tuple], a: np.ndarray, b: np.nd
     and alike in width; see :func:`_see_each_other`.
     """
     close = np.zeros(len(a), dtype=bool)
-    if feat.visibility is not None and params.vis_merge_threshold > 0:
+    if _uses_views(feat, params):
         vis = feat.visibility[feat.superpixel[np.asarray([u[2] for u in units])]]
         tot = vis[a].sum(axis=1) + vis[b].sum(axis=1)
         close |= (visibility_distance(vis[a], vis[b]) < params.vis_merge_threshold) & (tot > 0)
@@ -711,19 +716,22 @@ def _narrowest_between(feat: CellFeatures, raw_pf: np.ndarray, a: np.ndarray,
     columns without interior under furniture and where the scan has holes); a line over no
     interior cell gets +inf.
     """
-    i0, j0 = feat.cells.min(axis=0)
-    shape = tuple(feat.cells.max(axis=0) - (i0, j0) + 1)
-    image = np.full(shape, np.inf)
-    image[feat.cells[:, 0] - i0, feat.cells[:, 1] - j0] = raw_pf
+    image = _cell_image(feat, raw_pf, np.inf)
+    corner = feat.cells.min(axis=0)
     src = feat.cells[a].astype(np.float64)
     d = feat.cells[b] - src
     n = np.ceil(2.0 * np.abs(d).max(axis=1)).astype(np.int64) + 1
     out = np.empty(len(a))
     for k in range(len(a)):
         f = np.linspace(0.0, 1.0, n[k] + 1)[:, None]
-        ij = np.rint(src[k] + f * d[k]).astype(np.int64) - (i0, j0)
+        ij = np.rint(src[k] + f * d[k]).astype(np.int64) - corner
         out[k] = image[ij[:, 0], ij[:, 1]].min()
     return out
+
+
+def _uses_views(feat: CellFeatures, params) -> bool:
+    """Whether candidates are compared by D_vis (visibility vectors and the merge test on)."""
+    return feat.visibility is not None and params.vis_merge_threshold > 0
 
 
 def _see_each_other(feat: CellFeatures, units: list[tuple], params,
