@@ -22,6 +22,8 @@ room_segmentation_node:
     storey_min_height: 1.8  # Least floor-to-ceiling clear height of a storey [m].
     storey_min_share: 0.2  # A level is another storey's floor when room-high free space stacked over room-high free space starts there in at least this share of the footprint's stacks.
     morphology_max_run: 0  # Longest busy run [voxels] freed by the busy-free-busy-free-busy pattern; 0 = any.
+    open_wall_min_height: 1.0  # Busy runs at least this tall [m] whose top meets no scanned ceiling are carried up to the top of the grid (walls seen by a narrow-field lidar; not in the paper); 0 = off.
+    open_wall_min_share: 0.1  # Walls are carried up only when at least this share of the wall stacks have open tops (a narrow-field scan; a terrestrial scan has about 1 %).
     normal_radius: 0.5  # Neighbourhood radius for normal estimation [m].
     normal_max_nn: 30  # Most neighbours used per normal.
     direction_clusters: 8  # Axes fitted by spherical k-means on the normals (more than three are allowed).

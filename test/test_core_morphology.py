@@ -1,9 +1,15 @@
-"""§3.1 vertical morphology: the busy-free-busy-free-busy pattern along z."""
+"""§3.1 vertical morphology (the busy-free-busy-free-busy pattern along z) and open wall tops."""
 
+from core_fixtures import box_shell
 import numpy as np
 import pytest
 
-from room_segmentation.core.free_space import busy_runs, vertical_morphology
+from room_segmentation.core.free_space import (
+    busy_runs,
+    extend_open_wall_tops,
+    longest_runs,
+    vertical_morphology,
+)
 
 
 def stack(pattern):
@@ -86,3 +92,90 @@ def test_a_wall_beside_a_table_is_kept():
     assert out[0].all()
     assert not out[1:, :, 3].any()
     assert out[1:, :, 0].all() and out[1:, :, 6].all()
+
+
+def test_longest_runs_length_and_top():
+    length, top = longest_runs(stack('0110111010'))
+    assert (length[0, 0], top[0, 0]) == (3, 6)
+    length, top = longest_runs(stack('1101100000'))      # a tie: the higher run
+    assert (length[0, 0], top[0, 0]) == (2, 4)
+    length, top = longest_runs(stack('0000'))
+    assert (length[0, 0], top[0, 0]) == (0, -1)
+
+
+def test_an_open_wall_top_is_carried_to_the_top_of_the_grid():
+    # a lidar at knee height saw the floor and the lower 1.3 m of a wall, and no ceiling
+    busy = np.zeros((9, 7, 15), dtype=bool)
+    busy[:, :, 0] = True
+    busy[4, :, :8] = True
+    out, carried = extend_open_wall_tops(busy, min_run=6)
+    assert carried == 7
+    assert out[4].all()
+    np.testing.assert_array_equal(out[[0, 1, 2, 3, 5, 6, 7, 8]], busy[[0, 1, 2, 3, 5, 6, 7, 8]])
+    # a run shorter than min_run (a desk, a sideboard) is not a wall
+    for min_run in (9, 0):
+        out, carried = extend_open_wall_tops(busy, min_run=min_run)
+        assert carried == 0
+        np.testing.assert_array_equal(out, busy)
+
+
+def test_walls_and_partitions_under_a_scanned_ceiling_are_left_alone():
+    # two rooms with walls up to the ceiling at z = 10; the grid goes higher (a taller room
+    # elsewhere); a 1.3 m partition stands under the ceiling, and one wall meets a ceiling one
+    # layer lower (a sloped ceiling)
+    busy, _ = box_shell((21, 11, 15), (0, 0, 0), (20, 10, 10))
+    busy[10, :, :10] = True                     # dividing wall up to the ceiling
+    busy[5, 2:8, :8] = True                     # partition, ceiling above it
+    busy[15:20, 1:10, 10] = False               # east room: its ceiling one layer lower ...
+    busy[15:20, 1:10, 9] = True
+    busy[20, :, 10] = False                     # ... and the east wall ends there
+    out, carried = extend_open_wall_tops(busy, min_run=6)
+    assert carried == 0
+    np.testing.assert_array_equal(out, busy)
+
+
+def test_a_few_open_tops_in_a_well_observed_scan_are_left_alone():
+    # a terrestrial scan missed the top of one short stretch of wall and the ceiling next to
+    # it: 3 of the 69 wall stacks have open tops
+    busy, _ = box_shell((21, 11, 15), (0, 0, 0), (20, 10, 14))
+    busy[10, :, :14] = True
+    busy[10, 4:7, 9:] = False                   # the missed stretch of the dividing wall ...
+    busy[8:13, 3:8, 14] = False                 # ... and of the ceiling on both sides of it
+    out, carried = extend_open_wall_tops(busy, min_run=6, min_share=0.1)
+    assert carried == 0
+    np.testing.assert_array_equal(out, busy)
+    out, carried = extend_open_wall_tops(busy, min_run=6, min_share=0.0)
+    assert carried == 3
+    assert out[10, 4:7, 9:].all()
+
+
+def test_open_wall_tops_brute_force():
+    rng = np.random.default_rng(3)
+    nx, ny, nz = 12, 10, 12
+    busy = np.zeros((nx, ny, nz), dtype=bool)
+    busy[:, :, 0] = True
+    for _ in range(14):                         # walls of random height
+        i, j = rng.integers(0, nx), rng.integers(0, ny)
+        busy[i, j, :rng.integers(2, nz)] = True
+    busy |= rng.random(busy.shape) < 0.01
+    min_run, reach = 4, 2
+    out, carried = extend_open_wall_tops(busy, min_run, reach=reach)
+    extended = (out != busy).any(axis=2)
+    assert carried == extended.sum()
+    assert 3 <= carried < (longest_runs(busy)[0] >= min_run).sum()  # both cases occur
+    runs = {(i, j): _runs(busy[i, j]) for i in range(nx) for j in range(ny)}
+    longest = {k: max(r, key=lambda ab: (ab[1] - ab[0], ab[1])) if r else None
+               for k, r in runs.items()}
+    is_wall = {k: r is not None and r[1] - r[0] >= min_run for k, r in longest.items()}
+    for (i, j), run in longest.items():
+        expected = busy[i, j].copy()
+        if is_wall[i, j]:
+            top = run[1] - 1
+            covered = busy[i, j, top + 1:].any()
+            meets = any(busy[a, b, max(top - 1, 0):top + 2].any()
+                        for a in range(max(i - reach, 0), min(i + reach + 1, nx))
+                        for b in range(max(j - reach, 0), min(j + reach + 1, ny))
+                        if not is_wall[a, b])
+            if not covered and not meets and top < nz - 1:
+                expected[top + 1:] = True
+        np.testing.assert_array_equal(out[i, j], expected, err_msg=f'stack {i},{j}')

@@ -5,7 +5,13 @@ import pytest
 from sklearn.metrics import adjusted_rand_score
 
 from room_segmentation.core import segment_rooms
-from room_segmentation.simulation import office_building, simulate, two_room_layout
+from room_segmentation.simulation import (
+    ScannerModel,
+    office_building,
+    place_scanners,
+    simulate,
+    two_room_layout,
+)
 
 
 def _score(scan):
@@ -43,6 +49,23 @@ def test_three_rooms_rotated_sloped_furnished(seed):
     dom1 = seg.dominant_directions[0]
     angle = np.degrees(np.arctan2(dom1[1], dom1[0])) % 90.0
     assert min(abs(angle - 33.0), abs(angle - 33.0 + 90), abs(angle - 33.0 - 90)) < 4.0
+
+
+@pytest.mark.slow
+def test_office_scanned_by_a_robot_lidar_with_a_narrow_field_of_view():
+    # a 16-beam lidar (+-15 deg) at 0.5 m on a robot: it sees the walls near it only up to
+    # about 1 m and no ceiling inside the rooms; the open wall tops are carried up
+    # (open_wall_min_height), otherwise the free space above the walls joins the rooms
+    layout = office_building(seed=1, n_north=2, n_south=1)
+    positions = place_scanners(layout, np.random.default_rng(1), per_room_area=8.0)
+    positions[:, 2] = 0.5
+    lidar = ScannerModel(min_elevation_deg=-15.0, max_elevation_deg=15.0)
+    scan = simulate(layout, seed=1, n_points=300_000, scanner=lidar,
+                    scanner_positions=positions)
+    seg, ari, n_true = _score(scan)
+    assert n_true == 4
+    assert seg.n_rooms == 4
+    assert ari >= 0.85
 
 
 @pytest.mark.slow

@@ -1,8 +1,9 @@
-"""§3.1 Free vs busy space: the vertical busy-free-busy-free-busy morphology."""
+"""§3.1 Free vs busy space: the busy-free-busy-free-busy morphology, and open wall tops."""
 
 from __future__ import annotations
 
 import numpy as np
+from scipy import ndimage
 
 
 def busy_runs(busy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -57,3 +58,90 @@ def vertical_morphology(busy: np.ndarray, max_run: int = 0) -> np.ndarray:
         lengths = np.bincount(run_id[busy].ravel(), minlength=int(run_id.max()) + 1)
         central &= lengths[run_id] <= max_run
     return busy & ~central
+
+
+def longest_runs(busy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Length and top of the longest vertical busy run of each stack.
+
+    Parameters
+    ----------
+    busy : (nx, ny, nz) bool ndarray
+
+    Returns
+    -------
+    length : (nx, ny) int32 ndarray
+        Voxels in the longest run (0 for an empty stack).
+    top : (nx, ny) int32 ndarray
+        Layer of that run's highest voxel (the highest such run on ties; -1 for an empty stack).
+    """
+    run = np.zeros(busy.shape[:2], dtype=np.int32)
+    length = np.zeros(busy.shape[:2], dtype=np.int32)
+    top = np.full(busy.shape[:2], -1, dtype=np.int32)
+    for z in range(busy.shape[2]):
+        run = np.where(busy[:, :, z], run + 1, 0)
+        longer = (run >= length) & (run > 0)
+        length = np.where(longer, run, length)
+        top = np.where(longer, z, top)
+    return length, top
+
+
+def extend_open_wall_tops(busy: np.ndarray, min_run: int, min_share: float = 0.0,
+                          reach: int = 2) -> tuple[np.ndarray, int]:
+    """Carry walls whose tops were never scanned up to the top of the grid.
+
+    The paper's scans come from terrestrial scanners that see every wall up to the ceiling. A
+    scanner with a narrow vertical field of view (a robot's or a backpack's lidar) sees the
+    walls near it only up to a little above its own height and sees no ceiling there. The free
+    voxels above such a wall then join the rooms on both sides, and the anisotropic PF, which
+    looks only upwards (§3.2), no longer sees the wall: two rooms become one. A wall does not
+    end in mid-air, so a stack whose longest busy run is at least ``min_run`` voxels (a wall,
+    a tall cupboard) and whose run top is *open* is made busy from that top to the top of the
+    grid. A top is closed when its own stack is busy anywhere above it (a partition or a
+    shelf under a scanned ceiling) or when a stack within ``reach`` cells that is not itself
+    such a run is busy within one layer of it (the ceiling the wall meets, flat or sloped);
+    A terrestrial scan has open tops only where it missed a stretch of wall and the ceiling
+    next to it (0.4-1.6 % of the wall stacks of the benchmark's scans); a narrow-field scan has
+    them along most walls (63-74 % for a lidar at 0.5-0.8 m, bench/scanners.py). Walls are
+    therefore carried up only when at least ``min_share`` of the wall stacks have open tops,
+    so a well-observed scan is left exactly as it is.
+
+    Parameters
+    ----------
+    busy : (nx, ny, nz) bool ndarray
+        Busy voxels after the vertical morphology.
+    min_run : int
+        Shortest busy run [voxels] taken for a wall; 0 leaves ``busy`` as it is.
+    min_share : float in [0, 1]
+        Least share of the wall stacks with open tops for any to be carried up.
+    reach : int
+        Half-width [cells] of the square searched for the ceiling a wall meets.
+
+    Returns
+    -------
+    busy : (nx, ny, nz) bool ndarray
+        ``busy`` itself when nothing is carried up.
+    carried : int
+        Stacks carried up.
+    """
+    nz = busy.shape[2]
+    if min_run <= 0 or nz < 2:
+        return busy, 0
+    length, top = longest_runs(busy)
+    wall = length >= min_run
+    if not wall.any():
+        return busy, 0
+    layer = np.arange(nz, dtype=np.int32)[None, None, :]
+    above = layer > top[:, :, None]
+    covered = (busy & above).any(axis=2)
+    size = 2 * reach + 1
+    near = ndimage.maximum_filter(busy & ~wall[:, :, None], size=(size, size, 1),
+                                  mode='constant')
+    meets = np.zeros(wall.shape, dtype=bool)
+    for dz in (-1, 0, 1):
+        at = np.clip(top + dz, 0, nz - 1)[:, :, None]
+        meets |= np.take_along_axis(near, at, axis=2)[:, :, 0]
+    open_top = wall & ~covered & ~meets & (top < nz - 1)
+    carried = int(open_top.sum())
+    if carried == 0 or carried < min_share * int(wall.sum()):
+        return busy, 0
+    return busy | (open_top[:, :, None] & above), carried

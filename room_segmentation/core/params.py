@@ -93,6 +93,8 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     'storey_min_share': Interval(float, 0.0, 1.0, closed_low=False),
     # 3.1 vertical morphology
     'morphology_max_run': Interval(int, 0, None),
+    'open_wall_min_height': Interval(float, 0.0, None),
+    'open_wall_min_share': Interval(float, 0.0, 1.0),
     # 3.1 dominant directions (Mixture of Manhattan Frames)
     'normal_radius': Interval(float, 0.0, 10.0, closed_low=False),
     'normal_max_nn': Interval(int, 3, 200),
@@ -183,6 +185,12 @@ class SegmentationParams:
     # --- §3.1 vertical morphology -----------------------------------------------------------
     morphology_max_run: int = 0
     """Longest busy run [voxels] freed by the busy-free-busy-free-busy pattern; 0 = any."""
+    open_wall_min_height: float = 1.0
+    """Busy runs at least this tall [m] whose top meets no scanned ceiling are carried up to the
+    top of the grid (walls seen by a narrow-field lidar; not in the paper); 0 = off."""
+    open_wall_min_share: float = 0.1
+    """Walls are carried up only when at least this share of the wall stacks have open tops (a
+    narrow-field scan; a terrestrial scan has about 1 %)."""
 
     # --- §3.1 dominant directions (Mixture of Manhattan Frames, ref. [13]) -------------------
     normal_radius: float = 0.5

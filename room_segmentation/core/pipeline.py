@@ -123,6 +123,13 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
 
     with prof.stage('vertical_morphology'):
         busy = free_space.vertical_morphology(occupied, params.morphology_max_run)
+        if params.open_wall_min_height > 0:
+            busy, carried = free_space.extend_open_wall_tops(
+                busy, max(1, int(round(params.open_wall_min_height / s))),
+                params.open_wall_min_share)
+            if carried and progress is not None:
+                progress(f'{carried} wall stacks have open tops (a narrow-field scan): carried '
+                         f'up to the top of the grid')
 
     with prof.stage('dominant_directions'):
         dom = directions.estimate_dominant_directions(pts, params, rng)
