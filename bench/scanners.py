@@ -1,14 +1,16 @@
 #!/usr/bin/env python3
-"""Quality of segment_rooms when the synthetic buildings are scanned by other kinds of scanner.
+"""Quality of segment_rooms when the benchmark's buildings are scanned by other kinds of scanner.
 
-    .venv/bin/python bench/scanners.py [--maps synthetic_00,synthetic_08] [--points 600000]
+    .venv/bin/python bench/scanners.py [--suite synthetic|ipa|rose2] [--maps a,b,...]
+        [--setups tripods,tripods60,backpack,robot08,robot05] [--data DIR]
         [--config PARAMS.yaml] [--param open_wall_min_height=0]
 
-The synthetic suite scans every building from tripods (1.3-1.7 m, -75..90 deg, one per 30 m2
-of room; the first row of each building is exactly the suite's scan). Robot mapping stacks see
-a building differently: a lidar with a narrow vertical field of view, low on a robot or on a
-backpack, at many places. Each building of the suite (same layout and seed) is scanned again
-with each setup below and segmented with the given parameters (default: the defaults). The
+The benchmark scans every building from tripods (1.3-1.7 m, -75..90 deg; one per 30 m2 of room
+in the synthetic suite, per 40 m2 or 12 m of diagonal in the extruded maps). Robot mapping
+stacks see a building differently: a lidar with a narrow vertical field of view, low on a
+robot or on a backpack, at many places. Each building of the suite (same layout or map, same
+seed) is scanned again with each setup below and segmented with the given parameters
+(default: the defaults). The first row of each building is exactly the suite's scan. The
 figures are those of the benchmark (docs/evaluation.md); one run each (the quality figures are
 deterministic; no time is measured).
 """
@@ -16,87 +18,134 @@ deterministic; no time is measured).
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass
 
 import numpy as np
 
 from room_segmentation.core import SegmentationError, segment_rooms
 from room_segmentation.evaluation.commands import _params
 from room_segmentation.evaluation.metrics import evaluate_points
-from room_segmentation.evaluation.suites import MISSING_SCANNERS, SYNTHETIC_BUILDINGS
+from room_segmentation.evaluation.suites import (
+    MISSING_SCANNERS,
+    SYNTHETIC_BUILDINGS,
+    build_suite,
+)
 from room_segmentation.simulation import (
     ScannerModel,
     office_building,
     place_scanners,
     simulate,
 )
+from room_segmentation.simulation.maps import ExtrusionParams, extrude_map
 
-SETUPS: dict[str, tuple[ScannerModel, float | None, float]] = {
-    # name: (scanner, mount height [m] or None for tripods, floor area per position [m2])
-    'tripods (suite)': (ScannerModel(), None, 30.0),
-    'tripods, -60..60 deg': (ScannerModel(min_elevation_deg=-60.0, max_elevation_deg=60.0),
-                             None, 30.0),
-    'backpack 1.8 m, -45..45 deg': (ScannerModel(min_elevation_deg=-45.0,
-                                                 max_elevation_deg=45.0), 1.8, 8.0),
-    'robot 0.8 m, -25..15 deg': (ScannerModel(min_elevation_deg=-25.0, max_elevation_deg=15.0),
-                                 0.8, 8.0),
-    'robot 0.5 m, -15..15 deg': (ScannerModel(min_elevation_deg=-15.0, max_elevation_deg=15.0),
-                                 0.5, 8.0),
+
+@dataclass(frozen=True)
+class Setup:
+    """A scanner and where it stands: tripods (``height`` None) or a fixed mount height."""
+
+    scanner: ScannerModel
+    height: float | None = None
+    area_per_position: float = 8.0      # [m2] of room floor per position (mounted setups)
+    length_per_position: float = 4.0    # [m] of room diagonal per position (extruded maps)
+
+
+SETUPS: dict[str, tuple[str, Setup]] = {
+    # key: (label, setup)
+    'tripods': ('tripods (suite)', Setup(ScannerModel())),
+    'tripods60': ('tripods, -60..60 deg', Setup(ScannerModel(min_elevation_deg=-60.0,
+                                                             max_elevation_deg=60.0))),
+    'backpack': ('backpack 1.8 m, -45..45 deg', Setup(ScannerModel(min_elevation_deg=-45.0,
+                                                                   max_elevation_deg=45.0),
+                                                      1.8)),
+    'robot08': ('robot 0.8 m, -25..15 deg', Setup(ScannerModel(min_elevation_deg=-25.0,
+                                                               max_elevation_deg=15.0), 0.8)),
+    'robot05': ('robot 0.5 m, -15..15 deg', Setup(ScannerModel(min_elevation_deg=-15.0,
+                                                               max_elevation_deg=15.0), 0.5)),
 }
+
+
+def _synthetic_scan(index: int, setup: Setup, n_points: int):
+    """(points, gt_labels, gt_raster, origin, cell, positions) of synthetic building ``index``."""
+    layout = office_building(seed=index, **SYNTHETIC_BUILDINGS[index])
+    positions = None                                # tripods: placed by simulate, as in the suite
+    if setup.height is not None:
+        positions = place_scanners(layout, np.random.default_rng(index),
+                                   per_room_area=setup.area_per_position)
+        positions[:, 2] = setup.height
+    scan = simulate(layout, seed=index, n_points=n_points, scanner=setup.scanner,
+                    scanner_positions=positions,
+                    missing_scanners=MISSING_SCANNERS.get(index, 0.0) if positions is None
+                    else 0.0)
+    raster, origin = scan.gt_raster(0.05)
+    return scan.points, scan.gt_labels, raster, origin, 0.05, len(scan.scanner_positions)
+
+
+def _map_scan(loader, setup: Setup):
+    """The same, for a map case of the ipa or rose2 suite (its MapLoader)."""
+    params = ExtrusionParams()
+    if setup.height is not None:
+        params = ExtrusionParams(area_per_scanner=setup.area_per_position,
+                                 length_per_scanner=setup.length_per_position,
+                                 scanner_height=setup.height)
+    s = extrude_map(loader.map_path, loader.gt_path, loader.fmt, seed=loader.seed, params=params,
+                    scanner=setup.scanner)
+    return s.points, s.gt_labels, s.gt_raster, s.origin, s.resolution, len(s.scanner_positions)
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--suite', default='synthetic', choices=('synthetic', 'ipa', 'rose2'))
     ap.add_argument('--maps', default='synthetic_00,synthetic_08',
-                    help='comma-separated synthetic suite buildings')
+                    help='comma-separated case names of the suite')
+    ap.add_argument('--data', default=None, help='data folder of the map suites')
+    ap.add_argument('--setups', default=','.join(SETUPS),
+                    help=f'comma-separated scanner setups (default: all of {", ".join(SETUPS)})')
     ap.add_argument('--points', type=int, default=300_000,
-                    help='points per scan (the suite has 300000)')
+                    help='points per synthetic scan (the suite has 300000)')
     ap.add_argument('--config', default=None, help='parameters YAML (default: the defaults)')
     ap.add_argument('--param', action='append', default=[], metavar='NAME=VALUE')
     args = ap.parse_args(argv)
     params = _params(args)
-    names = [f'synthetic_{k:02d}' for k in range(len(SYNTHETIC_BUILDINGS))]
+    cases = {c.name: c for c in build_suite(args.suite, args.data)}
     wanted = [m for m in args.maps.split(',') if m]
     for name in wanted:
-        if name not in names:
-            ap.error(f'unknown building {name!r}; the synthetic suite has {", ".join(names)}')
-    totals = {setup: [0, 0, []] for setup in SETUPS}
+        if name not in cases:
+            ap.error(f'unknown case {name!r}; the {args.suite} suite has {", ".join(cases)}')
+    keys = [k for k in args.setups.split(',') if k]
+    for key in keys:
+        if key not in SETUPS:
+            ap.error(f'unknown setup {key!r}; choose from {", ".join(SETUPS)}')
+    totals = {key: [0, 0, []] for key in keys}
     print('| building | scanner | positions | points | rooms found / true | room errors '
           '| IoU mean gt | ARI |')
     print('|---|---|---|---|---|---|---|---|')
     for name in wanted:
-        index = names.index(name)
-        for setup, (model, height, per_area) in SETUPS.items():
-            layout = office_building(seed=index, **SYNTHETIC_BUILDINGS[index])
-            positions = None                    # tripods: placed by simulate, as in the suite
-            if height is not None:
-                positions = place_scanners(layout, np.random.default_rng(index),
-                                           per_room_area=per_area)
-                positions[:, 2] = height
-            scan = simulate(layout, seed=index, n_points=args.points, scanner=model,
-                            scanner_positions=positions, per_room_area=per_area,
-                            missing_scanners=MISSING_SCANNERS.get(index, 0.0)
-                            if height is None else 0.0)
-            raster, origin = scan.gt_raster(0.05)
+        for key in keys:
+            label, setup = SETUPS[key]
+            if args.suite == 'synthetic':
+                scan = _synthetic_scan(int(name.rsplit('_', 1)[1]), setup, args.points)
+            else:
+                scan = _map_scan(cases[name].load, setup)
+            points, gt_labels, raster, origin, cell, n_positions = scan
             try:
-                seg = segment_rooms(scan.points, params)
+                seg = segment_rooms(points, params)
             except SegmentationError as err:
-                print(f'| {name} | {setup} | {len(scan.scanner_positions)} | {len(scan.points)} '
-                      f'| error: {err} | | | |')
+                print(f'| {name} | {label} | {n_positions} | {len(points)} | error: {err} '
+                      f'| | | |')
                 continue
-            m = evaluate_points(scan.points, seg.labels, raster, origin, 0.05,
-                                gt_labels=scan.gt_labels)
-            totals[setup][0] += m.room_errors
-            totals[setup][1] += m.n_gt_rooms
-            totals[setup][2].append(m.iou_mean_gt)
-            print(f'| {name} | {setup} | {len(scan.scanner_positions)} | {len(scan.points)} '
+            m = evaluate_points(points, seg.labels, raster, origin, cell, gt_labels=gt_labels)
+            totals[key][0] += m.room_errors
+            totals[key][1] += m.n_gt_rooms
+            totals[key][2].append(m.iou_mean_gt)
+            print(f'| {name} | {label} | {n_positions} | {len(points)} '
                   f'| {seg.n_rooms} / {m.n_gt_rooms} | {m.room_errors} | {m.iou_mean_gt:.1f} '
                   f'| {m.ari:.3f} |', flush=True)
     print()
     print('| scanner | room errors / rooms | IoU mean gt (mean over buildings) |')
     print('|---|---|---|')
-    for setup, (errors, rooms, ious) in totals.items():
+    for key, (errors, rooms, ious) in totals.items():
         mean = f'{np.mean(ious):.1f}' if ious else '-'
-        print(f'| {setup} | {errors} / {rooms} | {mean} |')
+        print(f'| {SETUPS[key][0]} | {errors} / {rooms} | {mean} |')
     return 0
 
 

@@ -6,8 +6,10 @@ import numpy as np
 from PIL import Image
 import pytest
 
+from room_segmentation.simulation import ScannerModel
 from room_segmentation.simulation.maps import (
     RESOLUTION,
+    ExtrusionParams,
     classify_occupied,
     extrude_map,
     read_ground_truth,
@@ -68,6 +70,21 @@ def test_extrusion_keeps_room_count_and_area(tmp_path):
     lab = labels >= 0
     agree = (cell_room[lab] == labels[lab]) | (cell_room[lab] < 0)
     assert agree.mean() > 0.999
+
+
+def test_a_robot_lidar_scans_the_extruded_map_from_its_own_height(tmp_path):
+    map_png, gt_png, _ = _two_room_images(tmp_path)
+    tripods = extrude_map(map_png, gt_png, 'ipa', seed=0)
+    params = ExtrusionParams(scanner_height=0.5, area_per_scanner=8.0, length_per_scanner=4.0)
+    lidar = ScannerModel(min_elevation_deg=-15.0, max_elevation_deg=15.0)
+    robot = extrude_map(map_png, gt_png, 'ipa', seed=0, params=params, scanner=lidar)
+    np.testing.assert_allclose(robot.scanner_positions[:, 2], 0.5)
+    assert len(robot.scanner_positions) > len(tripods.scanner_positions)
+    # +15 deg from 0.5 m meets the 2.6 m ceiling only 7.8 m away: in these 4.5 m rooms the
+    # lidar sees the ceiling only through the door, the tripods see it everywhere
+    assert np.mean(tripods.points[:, 2] > 2.5) > 0.3
+    assert np.mean(robot.points[:, 2] > 2.5) < 0.01
+    assert robot.n_rooms == 2
 
 
 def test_rose2_colour_ground_truth_and_one_pixel_shift(tmp_path):

@@ -70,6 +70,8 @@ class ExtrusionParams:
         One tripod per this much room floor ...
     length_per_scanner : float [m]
         ... or per this much of the room's diagonal, whichever asks for more (1..6 per room).
+    scanner_height : float [m]
+        Height of the scanner above the floor (a tripod; a robot's lidar is lower).
     """
 
     ceiling_height: float = 2.6
@@ -85,6 +87,7 @@ class ExtrusionParams:
     points_per_m2: float = 1200.0
     area_per_scanner: float = 40.0
     length_per_scanner: float = 12.0
+    scanner_height: float = 1.5
 
 
 @dataclass
@@ -472,7 +475,7 @@ def extrude_map(map_path: str | Path, gt_path: str | Path, fmt: str, seed: int =
     walls, furniture = classify_occupied(occupied, params, gt)
     unknown_room = (gt >= 0) & ~free & ~occupied if params.floor_under_unknown_rooms else None
     mesh = extrusion_mesh(free, walls, furniture, params, extra_floor=unknown_room)
-    positions = place_map_scanners(gt, free, params, rng)
+    positions = place_map_scanners(gt, free, params, rng, height=params.scanner_height)
     if len(positions) == 0:
         raise ValueError(f'{gt_path}: no ground-truth room overlaps the free space of the map')
     if missing_scanners > 0 and len(positions) > 1:
