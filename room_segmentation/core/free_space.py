@@ -90,15 +90,15 @@ def extend_open_wall_tops(busy: np.ndarray, min_run: int, min_share: float = 0.0
     """Carry walls whose tops were never scanned up to the top of the grid.
 
     The paper's scans come from terrestrial scanners that see every wall up to the ceiling. A
-    scanner with a narrow vertical field of view (a robot's or a backpack's lidar) sees the
-    walls near it only up to a little above its own height and sees no ceiling there. The free
+    lidar with a narrow vertical field of view low on a robot sees the walls near it only up
+    to a little above its own height and sees no ceiling there. The free
     voxels above such a wall then join the rooms on both sides, and the anisotropic PF, which
     looks only upwards (§3.2), no longer sees the wall: two rooms become one. A wall does not
     end in mid-air, so a stack whose longest busy run is at least ``min_run`` voxels (a wall,
     a tall cupboard) and whose run top is *open* is made busy from that top to the top of the
     grid. A top is closed when its own stack is busy anywhere above it (a partition or a
     shelf under a scanned ceiling) or when a stack within ``reach`` cells that is not itself
-    such a run is busy within one layer of it (the ceiling the wall meets, flat or sloped);
+    such a run is busy within one layer of it (the ceiling the wall meets, flat or sloped).
     A terrestrial scan has open tops only where it missed a stretch of wall and the ceiling
     next to it (0.4-1.6 % of the wall stacks of the benchmark's scans); a narrow-field scan has
     them along most walls (63-74 % for a lidar at 0.5-0.8 m, bench/scanners.py). Walls are
