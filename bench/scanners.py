@@ -25,11 +25,7 @@ import numpy as np
 from room_segmentation.core import SegmentationError, segment_rooms
 from room_segmentation.evaluation.commands import _params
 from room_segmentation.evaluation.metrics import evaluate_points
-from room_segmentation.evaluation.suites import (
-    MISSING_SCANNERS,
-    SYNTHETIC_BUILDINGS,
-    build_suite,
-)
+from room_segmentation.evaluation.suites import MISSING_SCANNERS, build_suite
 from room_segmentation.simulation import (
     ScannerModel,
     office_building,
@@ -64,15 +60,16 @@ SETUPS: dict[str, tuple[str, Setup]] = {
 }
 
 
-def _synthetic_scan(index: int, setup: Setup, n_points: int):
-    """(points, gt_labels, gt_raster, origin, cell, positions) of synthetic building ``index``."""
-    layout = office_building(seed=index, **SYNTHETIC_BUILDINGS[index])
+def _synthetic_scan(loader, setup: Setup):
+    """(points, gt_labels, gt_raster, origin, cell, positions) of a synthetic case (its loader)."""
+    index = loader.index
+    layout = office_building(seed=index, **loader.kwargs)
     positions = None                                # tripods: placed by simulate, as in the suite
     if setup.height is not None:
         positions = place_scanners(layout, np.random.default_rng(index),
                                    per_room_area=setup.area_per_position)
         positions[:, 2] = setup.height
-    scan = simulate(layout, seed=index, n_points=n_points, scanner=setup.scanner,
+    scan = simulate(layout, seed=index, n_points=loader.n_points, scanner=setup.scanner,
                     scanner_positions=positions,
                     missing_scanners=MISSING_SCANNERS.get(index, 0.0) if positions is None
                     else 0.0)
@@ -106,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--param', action='append', default=[], metavar='NAME=VALUE')
     args = ap.parse_args(argv)
     params = _params(args)
-    cases = {c.name: c for c in build_suite(args.suite, args.data)}
+    cases = {c.name: c for c in build_suite(args.suite, args.data, n_points=args.points)}
     wanted = [m for m in args.maps.split(',') if m]
     for name in wanted:
         if name not in cases:
@@ -123,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
         for key in keys:
             label, setup = SETUPS[key]
             if args.suite == 'synthetic':
-                scan = _synthetic_scan(int(name.rsplit('_', 1)[1]), setup, args.points)
+                scan = _synthetic_scan(cases[name].load, setup)
             else:
                 scan = _map_scan(cases[name].load, setup)
             points, gt_labels, raster, origin, cell, n_positions = scan

@@ -130,18 +130,17 @@ def extend_open_wall_tops(busy: np.ndarray, min_run: int, min_share: float = 0.0
     wall = length >= min_run
     if not wall.any():
         return busy, 0
-    layer = np.arange(nz, dtype=np.int32)[None, None, :]
-    above = layer > top[:, :, None]
-    covered = (busy & above).any(axis=2)
-    size = 2 * reach + 1
-    near = ndimage.maximum_filter(busy & ~wall[:, :, None], size=(size, size, 1),
-                                  mode='constant')
+    highest = nz - 1 - np.argmax(busy[:, :, ::-1], axis=2)    # a wall stack is never empty
+    covered = highest > top
     meets = np.zeros(wall.shape, dtype=bool)
-    for dz in (-1, 0, 1):
-        at = np.clip(top + dz, 0, nz - 1)[:, :, None]
-        meets |= np.take_along_axis(near, at, axis=2)[:, :, 0]
+    for z in range(nz):                     # one 2D layer at a time: no 3D temporaries
+        other = busy[:, :, z] & ~wall
+        if other.any():
+            near = ndimage.maximum_filter(other, size=2 * reach + 1, mode='constant')
+            meets |= near & (np.abs(top - z) <= 1)
     open_top = wall & ~covered & ~meets & (top < nz - 1)
     carried = int(open_top.sum())
     if carried == 0 or carried < min_share * int(wall.sum()):
         return busy, 0
+    above = np.arange(nz, dtype=np.int32)[None, None, :] > top[:, :, None]
     return busy | (open_top[:, :, None] & above), carried
