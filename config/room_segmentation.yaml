@@ -67,5 +67,4 @@ room_segmentation_node:
     remote_min_area: 4.0  # 'persistence' only: least floor area of such a new room's remote space [m2].
     busy_neighbours: 10  # Each busy voxel takes the majority label of this many nearest labelled free voxels.
     busy_max_distance: 0.6  # A busy voxel farther than this from every labelled free voxel stays unlabelled [m].
-    label_enclosed_busy: true  # Busy voxels in columns the labelled floor encloses (furniture blocks, pillars, unscanned patches) are labelled however far the nearest labelled voxel; false = busy_max_distance everywhere.
     random_seed: 0  # Seed for every random choice (direction sampling, k-means initialisation).

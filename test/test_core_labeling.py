@@ -4,7 +4,6 @@ import numpy as np
 
 from room_segmentation.core.labeling import (
     _majority,
-    enclosed_columns,
     label_busy_voxels,
     label_points,
     label_stacks,
@@ -76,67 +75,6 @@ def test_far_busy_voxels_stay_unlabelled():
     out = label_busy_voxels(labels, busy, 0.2, k=10, max_distance=0.6)
     assert out[5, 0, 0] == 4                       # 0.6 m: within max_distance
     assert out[6, 0, 0] == -1 and out[19, 0, 0] == -1
-
-
-def test_enclosed_columns_are_the_holes_of_the_room_map():
-    room_map = np.full((9, 12), -1)
-    room_map[1:8, 1:5] = 0                        # a room with a 3 x 2 block inside
-    room_map[3:6, 2:4] = -1
-    room_map[1:8, 6:11] = 1                       # the next room, a wall column between them
-    room_map[4, 8] = -1                           # a pillar
-    room_map[1, 9] = -1                           # an alcove open to the outside: not a hole
-    out = enclosed_columns(room_map)
-    want = np.zeros_like(out)
-    want[3:6, 2:4] = True
-    want[4, 8] = True
-    np.testing.assert_array_equal(out, want)
-    # a gap only a diagonal step wide is closed: the rooms' cells are 8-connected
-    ring = np.zeros((5, 5), dtype=int)
-    ring[2, 2] = -1
-    ring[1, 1] = -1                               # touches (2, 2) only at a corner
-    assert enclosed_columns(ring)[2, 2] and enclosed_columns(ring)[1, 1]
-    ring[0, 1] = -1                               # now (1, 1) reaches the edge
-    assert not enclosed_columns(ring)[1, 1] and enclosed_columns(ring)[2, 2]
-
-
-def test_busy_voxels_in_enclosed_columns_are_labelled_however_far():
-    labels = np.full((20, 3, 1), -1, dtype=np.int32)
-    labels[:3] = 4
-    busy = np.zeros((20, 3, 1), dtype=bool)
-    busy[10, 1] = busy[19, 1] = True              # 7 and 16 voxels from the last labelled
-    enclosed = np.zeros((20, 3), dtype=bool)
-    enclosed[8:12] = True
-    out = label_busy_voxels(labels, busy, 0.2, k=10, max_distance=0.6, enclosed=enclosed)
-    assert out[10, 1, 0] == 4                      # 1.4 m away, but enclosed
-    assert out[19, 1, 0] == -1                     # 3.2 m away and not enclosed
-    assert label_busy_voxels(labels, busy, 0.2, k=10, max_distance=0.6)[10, 1, 0] == -1
-
-
-def test_busy_voxel_vote_with_enclosed_columns_brute_force_random():
-    rng = np.random.default_rng(11)
-    shape = (9, 8, 4)
-    labels = np.where(rng.random(shape) < 0.15, rng.integers(0, 3, shape), -1).astype(np.int32)
-    busy = (labels < 0) & (rng.random(shape) < 0.4)
-    enclosed = rng.random(shape[:2]) < 0.4
-    s, k, max_d = 0.25, 4, 0.6
-    out = label_busy_voxels(labels, busy, s, k, max_d, enclosed=enclosed)
-    lab_idx = np.argwhere(labels >= 0)
-    checked = {True: 0, False: 0}
-    for v in np.argwhere(busy):
-        inside = bool(enclosed[v[0], v[1]])
-        d = np.linalg.norm(lab_idx - v, axis=1) * s
-        order = np.argsort(d, kind='stable')
-        if not inside:
-            order = order[d[order] <= max_d]
-        if len(order) == 0:
-            assert out[tuple(v)] == -1
-            continue
-        if len(order) > k and np.isclose(d[order[k - 1]], d[order[k]]):
-            continue                               # the k nearest are ambiguous
-        votes = np.bincount(labels[tuple(lab_idx[order[:k]].T)], minlength=3)
-        assert out[tuple(v)] == np.argmax(votes), tuple(v)
-        checked[inside] += 1
-    assert checked[True] > 10 and checked[False] > 10
 
 
 def test_no_labelled_voxels_leaves_everything_unlabelled():

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
 from scipy.spatial import cKDTree
 
 
@@ -25,30 +24,8 @@ def label_stacks(room_map: np.ndarray, interior: np.ndarray) -> np.ndarray:
     return np.where(interior, labels, -1).astype(np.int32)
 
 
-def enclosed_columns(room_map: np.ndarray) -> np.ndarray:
-    """Columns that the labelled floor encloses: the holes of the room map (§3.4).
-
-    A column with no labelled voxel that cannot reach the edge of the grid without crossing a
-    labelled column (4-connected steps, the dual of the rooms' 8-connected cells) lies inside
-    the building: under a cupboard or a block of desks, a pillar, a patch of floor the scan
-    missed. Walls between rooms are not holes: they join the outer walls and the outside.
-
-    Parameters
-    ----------
-    room_map : (nx, ny) int ndarray
-        Room id per cell, -1 for none.
-
-    Returns
-    -------
-    (nx, ny) bool ndarray
-    """
-    labelled = room_map >= 0
-    return ndimage.binary_fill_holes(labelled) & ~labelled
-
-
 def label_busy_voxels(voxel_labels: np.ndarray, busy: np.ndarray, voxel_size: float,
-                      k: int, max_distance: float,
-                      enclosed: np.ndarray | None = None) -> np.ndarray:
+                      k: int, max_distance: float) -> np.ndarray:
     """Give every busy voxel the majority label of its k nearest labelled free voxels (§3.4).
 
     Parameters
@@ -63,9 +40,6 @@ def label_busy_voxels(voxel_labels: np.ndarray, busy: np.ndarray, voxel_size: fl
     max_distance : float [m]
         A busy voxel whose nearest labelled free voxel is farther stays -1 (clutter outside
         the building, the facade's far side).
-    enclosed : (nx, ny) bool ndarray, optional
-        Columns where ``max_distance`` does not hold (:func:`enclosed_columns`): their busy
-        voxels vote among their k nearest labelled voxels however far, as in the paper.
 
     Returns
     -------
@@ -79,15 +53,10 @@ def label_busy_voxels(voxel_labels: np.ndarray, busy: np.ndarray, voxel_size: fl
         return out
     k = min(k, len(free_idx))
     tree = cKDTree(free_idx.astype(np.float32))
-    unbounded = np.zeros(len(busy_idx), dtype=bool)
-    if enclosed is not None:
-        unbounded = enclosed[busy_idx[:, 0], busy_idx[:, 1]]
-    dist = np.full((len(busy_idx), k), np.inf)
-    nn = np.full((len(busy_idx), k), len(free_idx), dtype=np.int64)
-    for rows, bound in ((~unbounded, max_distance / voxel_size + 1e-6), (unbounded, np.inf)):
-        if rows.any():
-            d, n = tree.query(busy_idx[rows].astype(np.float32), k=k, distance_upper_bound=bound)
-            dist[rows], nn[rows] = d.reshape(-1, k), n.reshape(-1, k)
+    dist, nn = tree.query(busy_idx.astype(np.float32), k=k,
+                          distance_upper_bound=max_distance / voxel_size + 1e-6)
+    if k == 1:
+        dist, nn = dist[:, None], nn[:, None]
     found = np.isfinite(dist)
     neighbour_labels = np.full(nn.shape, -1, dtype=np.int64)
     neighbour_labels[found] = voxel_labels[tuple(free_idx[nn[found]].T)]

@@ -143,7 +143,6 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     # 3.4 back to 3D
     'busy_neighbours': Interval(int, 1, 100),
     'busy_max_distance': Interval(float, 0.0, None, closed_low=False),
-    'label_enclosed_busy': Boolean(),
     # reproducibility
     'random_seed': Interval(int, 0, 2**32 - 1),
 }
@@ -292,10 +291,6 @@ class SegmentationParams:
     """Each busy voxel takes the majority label of this many nearest labelled free voxels."""
     busy_max_distance: float = 0.6
     """A busy voxel farther than this from every labelled free voxel stays unlabelled [m]."""
-    label_enclosed_busy: bool = True
-    """Busy voxels in columns the labelled floor encloses (furniture blocks, pillars, unscanned
-    patches) are labelled however far the nearest labelled voxel; false = busy_max_distance
-    everywhere."""
 
     random_seed: int = 0
     """Seed for every random choice (direction sampling, k-means initialisation)."""

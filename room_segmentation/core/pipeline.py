@@ -177,10 +177,9 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
         stack_labels = np.broadcast_to(room_map[:, :, None], grid.shape)
         voxel_labels = np.where(occupied | interior_mask, stack_labels, -1).astype(np.int32)
         walls = occupied & (voxel_labels < 0)
-        enclosed = labeling.enclosed_columns(room_map) if params.label_enclosed_busy else None
         voxel_labels = labeling.label_busy_voxels(voxel_labels, walls, s,
                                                   params.busy_neighbours,
-                                                  params.busy_max_distance, enclosed)
+                                                  params.busy_max_distance)
         labels = np.full(len(keep), -1, dtype=np.int32)
         labels[keep] = labeling.label_points(voxel_labels, point_voxel)
         rooms = _room_facts(pts, labels[keep], room_map, s)
