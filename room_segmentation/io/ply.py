@@ -224,6 +224,16 @@ def needs_double(points: np.ndarray) -> bool:
     return bool(finite.size) and float(finite.max()) > FLOAT32_SAFE_EXTENT
 
 
+def _coordinate_type(points: np.ndarray, double: bool | None = None) -> tuple[str, str]:
+    """PLY type and numpy code of the coordinates: ``('double', '<f8')`` or ``('float', '<f4')``.
+
+    ``double`` None = double only when float32 would round ``points`` by more than 1 mm.
+    """
+    if double is None:
+        double = needs_double(points)
+    return ('double', '<f8') if double else ('float', '<f4')
+
+
 def write_ply(path: str | Path, points: np.ndarray, *, double: bool | None = None,
               comments: tuple[str, ...] = ()) -> None:
     """Write ``points`` as a binary little-endian PLY with only ``x``, ``y``, ``z``.
@@ -241,9 +251,7 @@ def write_ply(path: str | Path, points: np.ndarray, *, double: bool | None = Non
         Header comment lines.
     """
     points = _check_points(points)
-    if double is None:
-        double = needs_double(points)
-    kind, code = ('double', '<f8') if double else ('float', '<f4')
+    kind, code = _coordinate_type(points, double)
     rows = np.empty(len(points), dtype=[('x', code), ('y', code), ('z', code)])
     for k, axis in enumerate('xyz'):
         rows[axis] = points[:, k]
@@ -277,7 +285,7 @@ def labelled_rows(points: np.ndarray, labels: np.ndarray) -> np.ndarray:
         raise ValueError(f'labels must have shape ({len(points)},), got {labels.shape}')
     if labels.size and not np.issubdtype(labels.dtype, np.integer):
         raise ValueError(f'labels must be integers, got dtype {labels.dtype}')
-    code = '<f8' if needs_double(points) else '<f4'
+    _, code = _coordinate_type(points)
     rows = np.empty(len(points), dtype=[
         ('x', code), ('y', code), ('z', code), ('room_id', '<i4'),
         ('red', 'u1'), ('green', 'u1'), ('blue', 'u1')])
