@@ -67,4 +67,6 @@ room_segmentation_node:
     remote_min_area: 4.0  # 'persistence' only: least floor area of such a new room's remote space [m2].
     busy_neighbours: 10  # Each busy voxel takes the majority label of this many nearest labelled free voxels.
     busy_max_distance: 0.6  # A busy voxel farther than this from every labelled free voxel stays unlabelled [m].
+    roofed_reach: 1.0  # A room's label spreads this far beyond its interior over roofed floor, without crossing a wall (floor in a furniture shadow, a niche) [m]; 0 = off (the paper's §3.4).
+    roofed_min_headroom: 1.0  # A column is roofed when its free voxels between the lowest and highest busy voxel add up to at least this [m].
     random_seed: 0  # Seed for every random choice (direction sampling, k-means initialisation).

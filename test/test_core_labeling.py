@@ -1,12 +1,16 @@
-"""§3.4 back to 3D: stack labels, busy voxels by a 10-nearest-neighbour vote, points."""
+"""§3.4 back to 3D: stack labels, roofed floor, busy voxels by a 10-nearest vote, points."""
+
+import heapq
 
 import numpy as np
 
 from room_segmentation.core.labeling import (
     _majority,
+    extend_under_roof,
     label_busy_voxels,
     label_points,
     label_stacks,
+    roofed_columns,
 )
 
 
@@ -94,3 +98,89 @@ def test_labels_return_to_points_in_input_order():
     out = label_points(voxel_labels, point_voxel)
     assert out.dtype == np.int32
     np.testing.assert_array_equal(out, [22, -1, 4, 4, 16, 0])
+
+
+def test_roofed_columns_need_a_roof_with_headroom_between_busy_voxels():
+    busy = np.zeros((5, 1, 12), dtype=bool)       # 0.2 m voxels, 2.4 m high
+    busy[0, 0, [0, 11]] = True                    # floor and ceiling: 2.0 m free between
+    busy[1, 0, 0] = True                          # ground outside: nothing above it
+    busy[2, 0, :] = True                          # a wall
+    busy[3, 0, [0, 3, 11]] = True                 # floor, a table top, the ceiling: 1.8 m
+    busy[4, 0, [0, 5]] = True                     # floor and a shelf 0.8 m above it
+    np.testing.assert_array_equal(roofed_columns(busy, 0.2, 1.0)[:, 0],
+                                  [True, False, False, True, False])
+    np.testing.assert_array_equal(roofed_columns(busy, 0.2, 0.8)[:, 0],
+                                  [True, False, False, True, True])
+
+
+def test_roofed_floor_takes_the_nearest_room_within_reach_and_not_through_walls():
+    # 0.1 m cells. Room 0 (x 0-9) and room 1 (x 21-30) are labelled; between them the roofed
+    # floor x 10-20 with a wall at x = 15 that has a door at y 0-1; a roofed strip at x 10-14
+    # beyond room 0's interior; y >= 8 of that strip is not roofed (a window to the outside).
+    room_map = np.full((31, 10), -1, dtype=np.int32)
+    room_map[:10] = 0
+    room_map[21:] = 1
+    roofed = np.zeros((31, 10), dtype=bool)
+    roofed[10:21, :8] = True
+    roofed[15, 2:] = False                        # the wall
+    out = extend_under_roof(room_map, roofed, 0.1, reach=0.45)
+    np.testing.assert_array_equal(out[:10], 0)    # labelled cells keep their labels
+    np.testing.assert_array_equal(out[21:], 1)
+    assert (out[10:14, :8] == 0).all()            # within 0.45 m of room 0
+    assert (out[17:21, :8] == 1).all()            # within 0.45 m of room 1
+    assert (out[14, :8] == -1).all() and (out[16, :8] == -1).all()   # beyond reach
+    assert (out[10:21, 8:] == -1).all()           # not roofed
+    assert (out[15] == -1).all()                  # door beyond reach, wall not roofed
+    # with a long reach each side of the wall goes to its own room; the door column lies
+    # 0.6 m from both along the floor
+    far = extend_under_roof(room_map, roofed, 0.1, reach=5.0)
+    assert (far[10:15, :8] == 0).all() and (far[16:21, :8] == 1).all()
+    assert far[15, 0] in (0, 1) and (far[15, 2:] == -1).all()
+    assert (extend_under_roof(room_map, roofed, 0.1, reach=0.0) == room_map).all()
+
+
+def _geodesic_labels(room_map, roofed, s, reach):
+    """Brute force: Dijkstra over the 8-grid from every labelled cell; ties marked -2."""
+    nx, ny = room_map.shape
+    best = {}
+    heap = [(0.0, int(room_map[i, j]), i, j) for i, j in np.argwhere(room_map >= 0)]
+    heapq.heapify(heap)
+    settled = {}
+    while heap:
+        d, lab, i, j = heapq.heappop(heap)
+        if (i, j) in settled:
+            if abs(settled[(i, j)][0] - d) < 1e-9 and settled[(i, j)][1] != lab:
+                best[(i, j)] = -2
+            continue
+        settled[(i, j)] = (d, lab)
+        best.setdefault((i, j), lab)
+        for di in (-1, 0, 1):
+            for dj in (-1, 0, 1):
+                a, b = i + di, j + dj
+                if (di or dj) and 0 <= a < nx and 0 <= b < ny and roofed[a, b] \
+                        and room_map[a, b] < 0:
+                    nd = d + s * np.hypot(di, dj)
+                    if nd <= reach + 1e-9:
+                        heapq.heappush(heap, (nd, lab, a, b))
+    out = np.full(room_map.shape, -1)
+    for (i, j), lab in best.items():
+        out[i, j] = lab
+    return out
+
+
+def test_roofed_floor_spreading_matches_brute_force_dijkstra():
+    rng = np.random.default_rng(11)
+    checked = 0
+    for _ in range(5):
+        room_map = np.full((24, 19), -1, dtype=np.int32)
+        for lab in range(3):
+            i, j = rng.integers(0, 20), rng.integers(0, 15)
+            room_map[i:i + 4, j:j + 4] = lab
+        roofed = rng.random(room_map.shape) < 0.75
+        want = _geodesic_labels(room_map, roofed, 0.1, 0.55)
+        got = extend_under_roof(room_map, roofed, 0.1, 0.55)
+        sure = want != -2
+        np.testing.assert_array_equal(got[sure], want[sure])
+        assert np.isin(got[~sure], [0, 1, 2]).all()
+        checked += int(((got >= 0) & (room_map < 0) & sure).sum())
+    assert checked > 50

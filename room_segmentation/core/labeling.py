@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy import ndimage
+from scipy.sparse import csgraph
 from scipy.spatial import cKDTree
+
+from room_segmentation.core.cells import neighbour_pairs, symmetric_graph
 
 
 def label_stacks(room_map: np.ndarray, interior: np.ndarray) -> np.ndarray:
@@ -22,6 +26,85 @@ def label_stacks(room_map: np.ndarray, interior: np.ndarray) -> np.ndarray:
     """
     labels = np.broadcast_to(room_map[:, :, None], interior.shape)
     return np.where(interior, labels, -1).astype(np.int32)
+
+
+def roofed_columns(busy: np.ndarray, voxel_size: float, min_headroom: float) -> np.ndarray:
+    """Columns with a roof: free voxels between the lowest and highest busy voxel.
+
+    A floor under a ceiling, a table or a lintel is roofed; a wall (busy all the way up) and
+    the ground outside (nothing above it) are not.
+
+    Parameters
+    ----------
+    busy : (nx, ny, nz) bool ndarray
+    voxel_size : float [m]
+    min_headroom : float [m]
+        Least total height of the free voxels between the lowest and highest busy voxel.
+
+    Returns
+    -------
+    (nx, ny) bool ndarray
+    """
+    nz = busy.shape[2]
+    count = busy.sum(axis=2)
+    lowest = busy.argmax(axis=2)
+    highest = nz - 1 - busy[:, :, ::-1].argmax(axis=2)
+    free_between = highest - lowest + 1 - count
+    return (count >= 2) & (free_between * voxel_size >= min_headroom - 1e-9)
+
+
+def extend_under_roof(room_map: np.ndarray, roofed: np.ndarray, voxel_size: float,
+                      reach: float) -> np.ndarray:
+    """Spread each room's label over the roofed columns next to it, nearest room first.
+
+    The interior of §3.2 stops short of floor that the scan saw only from far or at a grazing
+    angle (furniture shadows, the corners of cluttered rooms, niches). Such a column still
+    lies under the room's ceiling, and walls are not roofed, so a path through roofed columns
+    does not leave the room except through a door. Each unlabelled roofed column reached from
+    a room's cells within ``reach`` along such a path (8-connected, geodesic) takes the label
+    of the nearest room. Labelled columns are never changed.
+
+    Parameters
+    ----------
+    room_map : (nx, ny) int ndarray
+        Room id per cell, -1 for none.
+    roofed : (nx, ny) bool ndarray
+        From :func:`roofed_columns`.
+    voxel_size : float [m]
+    reach : float [m]
+        Longest path from a room's cells; 0 = no spreading.
+
+    Returns
+    -------
+    (nx, ny) int32 ndarray
+        ``room_map`` with the reached columns filled in.
+    """
+    out = np.asarray(room_map, dtype=np.int32).copy()
+    labelled = out >= 0
+    open_cells = roofed & ~labelled
+    if reach <= 0 or not open_cells.any() or not labelled.any():
+        return out
+    steps = max(1, int(np.ceil(reach / voxel_size)))
+    near = ndimage.binary_dilation(labelled, np.ones((3, 3), bool), iterations=steps)
+    open_cells &= near
+    sources = labelled & ndimage.binary_dilation(open_cells, np.ones((3, 3), bool))
+    cells = np.argwhere(open_cells | sources)
+    is_source = sources[cells[:, 0], cells[:, 1]]
+    a, b = neighbour_pairs(cells)
+    keep = ~(is_source[a] & is_source[b])
+    a, b = a[keep], b[keep]
+    if len(a) == 0:
+        return out
+    length = np.hypot(*(cells[a] - cells[b]).T.astype(np.float64)) * voxel_size
+    graph = symmetric_graph(len(cells), a, b, length)
+    dist, _, nearest = csgraph.dijkstra(graph, indices=np.nonzero(is_source)[0],
+                                        min_only=True, limit=reach + 1e-9,
+                                        return_predecessors=True)
+    won = ~is_source & (nearest >= 0) & np.isfinite(dist)
+    src = cells[nearest[won]]
+    dst = cells[won]
+    out[dst[:, 0], dst[:, 1]] = out[src[:, 0], src[:, 1]]
+    return out
 
 
 def label_busy_voxels(voxel_labels: np.ndarray, busy: np.ndarray, voxel_size: float,

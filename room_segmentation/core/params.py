@@ -143,6 +143,8 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     # 3.4 back to 3D
     'busy_neighbours': Interval(int, 1, 100),
     'busy_max_distance': Interval(float, 0.0, None, closed_low=False),
+    'roofed_reach': Interval(float, 0.0, None),
+    'roofed_min_headroom': Interval(float, 0.0, None, closed_low=False),
     # reproducibility
     'random_seed': Interval(int, 0, 2**32 - 1),
 }
@@ -291,6 +293,12 @@ class SegmentationParams:
     """Each busy voxel takes the majority label of this many nearest labelled free voxels."""
     busy_max_distance: float = 0.6
     """A busy voxel farther than this from every labelled free voxel stays unlabelled [m]."""
+    roofed_reach: float = 1.0
+    """A room's label spreads this far beyond its interior over roofed floor, without crossing
+    a wall (floor in a furniture shadow, a niche) [m]; 0 = off (the paper's §3.4)."""
+    roofed_min_headroom: float = 1.0
+    """A column is roofed when its free voxels between the lowest and highest busy voxel
+    add up to at least this [m]."""
 
     random_seed: int = 0
     """Seed for every random choice (direction sampling, k-means initialisation)."""

@@ -108,7 +108,8 @@ class Segmentation:
         2D potential-field map: maximum anisotropic PF over each vertical stack (§3.2);
         NaN where the stack has no interior free voxel.
     room_map : (nx, ny) int32
-        Room id per 2D cell, -1 outside.
+        Room id per 2D cell, -1 outside: the cells of the interior, and the roofed floor next
+        to them (``roofed_reach``).
     rooms : list of Room
         One entry per room id, sorted by id.
     dominant_directions : (2, 3) float
