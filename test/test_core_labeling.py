@@ -137,6 +137,10 @@ def test_roofed_floor_takes_the_nearest_room_within_reach_and_not_through_walls(
     assert (far[10:15, :8] == 0).all() and (far[16:21, :8] == 1).all()
     assert far[15, 0] in (0, 1) and (far[15, 2:] == -1).all()
     assert (extend_under_roof(room_map, roofed, 0.1, reach=0.0) == room_map).all()
+    # roofed floor that touches no room (a gap of unroofed columns between) stays unlabelled
+    island = np.zeros_like(roofed)
+    island[12:14, 3:5] = True
+    assert (extend_under_roof(room_map, island, 0.1, reach=5.0) == room_map).all()
 
 
 def _geodesic_labels(room_map, roofed, s, reach):

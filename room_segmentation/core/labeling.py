@@ -88,6 +88,8 @@ def extend_under_roof(room_map: np.ndarray, roofed: np.ndarray, voxel_size: floa
     near = ndimage.binary_dilation(labelled, np.ones((3, 3), bool), iterations=steps)
     open_cells &= near
     sources = labelled & ndimage.binary_dilation(open_cells, np.ones((3, 3), bool))
+    if not sources.any():
+        return out                                # no roofed column touches a room
     cells = np.argwhere(open_cells | sources)
     is_source = sources[cells[:, 0], cells[:, 1]]
     a, b = neighbour_pairs(cells)
