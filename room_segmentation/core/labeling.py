@@ -57,7 +57,7 @@ def extend_under_roof(room_map: np.ndarray, roofed: np.ndarray, voxel_size: floa
                       reach: float) -> np.ndarray:
     """Spread each room's label over the roofed columns next to it, nearest room first.
 
-    The interior of §3.2 stops short of floor that the scan saw only from far or at a grazing
+    The interior of §3.1 stops short of floor that the scan saw only from far or at a grazing
     angle (furniture shadows, the corners of cluttered rooms, niches). Such a column still
     lies under the room's ceiling, and walls are not roofed, so a path through roofed columns
     does not leave the room except through a door. Each unlabelled roofed column reached from
