@@ -60,6 +60,22 @@ def vertical_morphology(busy: np.ndarray, max_run: int = 0) -> np.ndarray:
     return busy & ~central
 
 
+def highest_layer(mask: np.ndarray) -> np.ndarray:
+    """Layer of the highest True voxel of each stack.
+
+    Parameters
+    ----------
+    mask : (nx, ny, nz) bool ndarray
+
+    Returns
+    -------
+    (nx, ny) int64 ndarray
+        z index; ``nz - 1`` for a stack with no True voxel (callers that need to know test
+        ``mask.any(axis=2)``).
+    """
+    return mask.shape[2] - 1 - np.argmax(mask[:, :, ::-1], axis=2)
+
+
 def longest_runs(busy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Length and top of the longest vertical busy run of each stack.
 
@@ -130,7 +146,7 @@ def extend_open_wall_tops(busy: np.ndarray, min_run: int, min_share: float = 0.0
     wall = length >= min_run
     if not wall.any():
         return busy, 0
-    highest = nz - 1 - np.argmax(busy[:, :, ::-1], axis=2)    # a wall stack is never empty
+    highest = highest_layer(busy)           # a wall stack is never empty
     covered = highest > top
     meets = np.zeros(wall.shape, dtype=bool)
     for z in range(nz):                     # one 2D layer at a time: no 3D temporaries

@@ -7,7 +7,8 @@ from scipy import ndimage
 from scipy.sparse import csgraph
 from scipy.spatial import cKDTree
 
-from room_segmentation.core.cells import neighbour_pairs, symmetric_graph
+from .cells import neighbour_pairs, symmetric_graph
+from .free_space import highest_layer
 
 
 def label_stacks(room_map: np.ndarray, interior: np.ndarray) -> np.ndarray:
@@ -45,11 +46,8 @@ def roofed_columns(busy: np.ndarray, voxel_size: float, min_headroom: float) -> 
     -------
     (nx, ny) bool ndarray
     """
-    nz = busy.shape[2]
     count = busy.sum(axis=2)
-    lowest = busy.argmax(axis=2)
-    highest = nz - 1 - busy[:, :, ::-1].argmax(axis=2)
-    free_between = highest - lowest + 1 - count
+    free_between = highest_layer(busy) - busy.argmax(axis=2) + 1 - count
     return (count >= 2) & (free_between * voxel_size >= min_headroom - 1e-9)
 
 

@@ -21,6 +21,7 @@ import numpy as np
 from scipy.sparse import csgraph
 
 from .cells import neighbour_pairs, symmetric_graph
+from .free_space import highest_layer
 from .interior import busy_below_above
 
 
@@ -45,15 +46,13 @@ def top_free_voxels(interior: np.ndarray, busy: np.ndarray | None = None
     top_z : (C,) int64 ndarray
         z index of the highest interior voxel of each of those stacks.
     """
-    nz = interior.shape[2]
     has = interior.any(axis=2)
-    top = nz - 1 - np.argmax(interior[:, :, ::-1], axis=2)
+    top = highest_layer(interior)
     if busy is not None:
         _, above = busy_below_above(busy)
         covered = interior & above
         has_cov = covered.any(axis=2)
-        top_cov = nz - 1 - np.argmax(covered[:, :, ::-1], axis=2)
-        top = np.where(has_cov, top_cov, top)
+        top = np.where(has_cov, highest_layer(covered), top)
     cells = np.argwhere(has)
     return cells, top[has]
 
