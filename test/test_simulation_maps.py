@@ -132,6 +132,28 @@ def test_dotted_walls_on_room_boundaries_stay_walls():
     assert not without.any()
 
 
+def test_desk_rows_inside_a_room_of_a_broken_wall_map_are_furniture():
+    # a SLAM map's walls in short pieces (2 x 0.3 m, 0.6 m2 each), so the largest blob is
+    # small; a desk row outlined by the laser (2.5 x 0.6 m, 0.58 m2) in the middle of room 0
+    gt = np.full((126, 90), -1, dtype=np.int32)
+    gt[6:60, 6:84] = 0
+    gt[66:120, 6:84] = 1
+    occ = np.zeros(gt.shape, bool)
+    for j0 in (6, 50):                                  # the wall between the rooms, broken
+        occ[60:66, j0:j0 + 40] = True
+    for i0 in (10, 70):                                 # an outer wall, broken
+        occ[i0:i0 + 40, 0:6] = True
+    desk = np.zeros_like(occ)
+    desk[20:32, 30:80] = True
+    desk[22:30, 32:78] = False                          # a closed outline, hollow inside
+    occ |= desk
+    walls, furniture = classify_occupied(occ, gt=gt)
+    assert furniture[desk].all() and not walls[desk].any()
+    assert walls[occ & ~desk].all()
+    without, _ = classify_occupied(occ)                 # the area rule alone: desk = wall
+    assert without[desk].all()
+
+
 def test_bad_inputs_are_clear_errors(tmp_path):
     map_png, gt_png, _ = _two_room_images(tmp_path)
     with pytest.raises(ValueError, match='map format'):

@@ -241,9 +241,15 @@ def classify_occupied(occupied: np.ndarray, params: ExtrusionParams = ExtrusionP
     blob of at least ``main_structure_fraction`` of the largest blob's area (and at least
     ``min_wall_area``); those are walls.  A blob detached from it is a wall only when its
     bounding box is at least ``min_wall_length`` long (a broken or free-standing wall);
-    everything else (desk rows, cupboards, bins, pillars) is low furniture.  With the
-    ground truth ``gt`` (nx, ny) int, occupied cells within ``boundary_wall_band`` of a room
-    boundary are walls too (see :class:`ExtrusionParams`).
+    everything else (desk rows, cupboards, bins, pillars) is low furniture.
+
+    With the ground truth ``gt`` (nx, ny) int, a blob belongs to the main wall structure only
+    if it also bounds a room: some of its cells lie within ``boundary_wall_band`` of a room
+    boundary (:func:`room_boundary_band`). A SLAM map's walls break into many blobs, so the
+    largest is small and the area rule alone would raise every desk row of an open-plan hall
+    to the ceiling; a blob inside one room, away from its boundary, is furniture however large
+    (unless it is ``min_wall_length`` long). Occupied cells within that band are walls whatever
+    their blob (see :class:`ExtrusionParams`).
     """
     from scipy import ndimage
 
@@ -257,11 +263,17 @@ def classify_occupied(occupied: np.ndarray, params: ExtrusionParams = ExtrusionP
             length[k] = np.hypot(sl[0].stop - sl[0].start, sl[1].stop - sl[1].start) * RESOLUTION
     main = (area >= params.main_structure_fraction * area.max()) & \
         (area >= params.min_wall_area)
+    band = None
+    if gt is not None and params.boundary_wall_band > 0:
+        band = occupied & room_boundary_band(gt, params.boundary_wall_band)
+        bounds_room = np.zeros(n + 1, dtype=bool)
+        bounds_room[lab[band]] = True
+        main &= bounds_room
     is_wall = main | (length >= params.min_wall_length)
     is_wall[0] = False
     walls = occupied & is_wall[lab]
-    if gt is not None and params.boundary_wall_band > 0:
-        walls |= occupied & room_boundary_band(gt, params.boundary_wall_band)
+    if band is not None:
+        walls |= band
     return walls, occupied & ~walls
 
 
