@@ -44,7 +44,8 @@ class ExtrusionParams:
         diagonal reaches this; otherwise furniture.
     main_structure_fraction : float
         Blobs of at least this fraction of the largest blob's area form the main wall
-        structure.
+        structure (with the ground truth, only those that bound a room: see
+        :func:`classify_occupied`).
     wall_band : float [m]
         ipa maps only: non-free pixels within this distance of free space are walls, the rest
         is unknown (their walls are drawn in a grey close to the background grey).
