@@ -65,6 +65,10 @@ room_segmentation_node:
     passage_min_length: 2.0  # 'persistence' only: and when it reaches at least this far from the wider room [m].
     remote_distance: 1.0  # 'persistence' only: free space farther than this from every room seed that sees no seed's space is a room of its own (a corridor born with a room) [m]; 0 = off.
     remote_min_area: 4.0  # 'persistence' only: least floor area of such a new room's remote space [m2].
+    wall_line_min_length: 1.0  # 'persistence' only: wall runs this long (of stacks with a busy run this tall) make wall lines along dom1 and dom2, and a room is split along a line only where it holds this much wall (see wall_line_share) [m]; 0 = off.
+    wall_line_max_gap: 3.0  # 'persistence' only: wall runs on one line at most this far apart form one chain [m].
+    wall_line_share: 0.5  # 'persistence' only: a room is split along a wall chain when, where it lies on both sides of the chain, at least this share of the chain is wall, with an opening of at least half of passage_width, into parts of at least remote_min_area.
+    wall_max_thickness: 0.6  # 'persistence' only: a room lies on both sides of a wall when it is met within this distance on either side [m].
     busy_neighbours: 10  # Each busy voxel takes the majority label of this many nearest labelled free voxels.
     busy_max_distance: 0.6  # A busy voxel farther than this from every labelled free voxel stays unlabelled [m].
     roofed_reach: 1.0  # A room's label spreads this far beyond its interior over roofed floor, without crossing a wall (floor in a furniture shadow, a niche) [m]; 0 = off (the paper's §3.4).

@@ -140,6 +140,10 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     'remote_distance': Interval(float, 0.0, None),
     'remote_min_area': Interval(float, 0.0, None),
     'vis_split_threshold': Interval(float, 0.0, 1.0),
+    'wall_line_share': Interval(float, 0.0, 1.0),
+    'wall_line_min_length': Interval(float, 0.0, None),
+    'wall_line_max_gap': Interval(float, 0.0, None),
+    'wall_max_thickness': Interval(float, 0.0, None, closed_low=False),
     # 3.4 back to 3D
     'busy_neighbours': Interval(int, 1, 100),
     'busy_max_distance': Interval(float, 0.0, None, closed_low=False),
@@ -287,6 +291,19 @@ class SegmentationParams:
     seed's space is a room of its own (a corridor born with a room) [m]; 0 = off."""
     remote_min_area: float = 4.0
     """'persistence' only: least floor area of such a new room's remote space [m2]."""
+    wall_line_min_length: float = 1.0
+    """'persistence' only: wall runs this long (of stacks with a busy run this tall) make wall
+    lines along dom1 and dom2, and a room is split along a line only where it holds this much
+    wall (see wall_line_share) [m]; 0 = off."""
+    wall_line_max_gap: float = 3.0
+    """'persistence' only: wall runs on one line at most this far apart form one chain [m]."""
+    wall_line_share: float = 0.5
+    """'persistence' only: a room is split along a wall chain when, where it lies on both sides
+    of the chain, at least this share of the chain is wall, with an opening of at least half of
+    passage_width, into parts of at least remote_min_area."""
+    wall_max_thickness: float = 0.6
+    """'persistence' only: a room lies on both sides of a wall when it is met within this
+    distance on either side [m]."""
 
     # --- §3.4 back to 3D --------------------------------------------------------------------
     busy_neighbours: int = 10

@@ -20,6 +20,7 @@ from . import (
     storeys,
     visibility,
     voxel_grid,
+    wall_lines,
 )
 from .params import SegmentationParams
 from .result import Room, Segmentation, SegmentationError, StageReport
@@ -172,6 +173,8 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
         room_map[cells[:, 0], cells[:, 1]] = cell_labels
         if not (cell_labels >= 0).any():
             raise SegmentationError('no room found')
+        if params.clustering != 'paper' and params.wall_line_min_length > 0:
+            room_map = _split_along_wall_lines(room_map, busy, dom, params)
 
     with prof.stage('labeling'):
         if params.roofed_reach > 0:
@@ -190,6 +193,17 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
     return Segmentation(labels=labels, grid=grid, pf_map=pf_map, room_map=room_map,
                         rooms=rooms, dominant_directions=dom, interior_mask=interior_mask,
                         busy=busy, potential_field=pf3d, stages=prof.stages, params=params)
+
+
+def _split_along_wall_lines(room_map, busy, dom, params):
+    """Rooms split along the wall chains of dom1 and dom2 (core/wall_lines.py)."""
+    s = params.voxel_size
+    walls = wall_lines.wall_columns(busy, s, params.wall_line_min_length) & (room_map < 0)
+    chains = wall_lines.wall_chains(walls, dom, s, params.wall_line_min_length,
+                                    params.wall_line_max_gap)
+    return wall_lines.split_along_wall_lines(
+        room_map, walls, chains, s, params.wall_line_share, params.wall_line_min_length,
+        params.passage_width / 2.0, params.wall_max_thickness, params.remote_min_area)
 
 
 def _one_storey(pts, keep, found, params):
