@@ -230,7 +230,6 @@ def split_along_wall_lines(room_map: np.ndarray, walls: np.ndarray, chains: list
         Room per cell; new rooms get ids above the largest one.
     """
     room = np.asarray(room_map).astype(np.int64).copy()
-    walls = walls & (room < 0)
     s = voxel_size
     reach_cells = max(1, int(round(reach / s)))
     area_cells = max(1, int(round(min_area / s ** 2)))
@@ -249,12 +248,12 @@ def split_along_wall_lines(room_map: np.ndarray, walls: np.ndarray, chains: list
                 share = wall / (wall + opening)
                 if best is not None and share <= best[0]:
                     continue
-                if (_cut(room, int(label), flat)[1] >= area_cells).sum() >= 2:
-                    best = (share, int(label), flat)
+                cut = _cut(room, int(label), flat)
+                if (cut[1] >= area_cells).sum() >= 2:
+                    best = (share, int(label), cut)
         if best is None:
             return room.astype(np.int32)
-        _, label, flat = best
-        parts, sizes, window = _cut(room, label, flat)
+        _, label, (parts, sizes, window) = best
         big = np.nonzero(sizes >= area_cells)[0]
         keep = big[np.argmax(sizes[big])]
         cells = room[window] == label
@@ -266,9 +265,7 @@ def split_along_wall_lines(room_map: np.ndarray, walls: np.ndarray, chains: list
         rest = cells & (new < 0)                 # the chain's cells and the small pieces
         _, (ni, nj) = ndimage.distance_transform_edt(new < 0, return_indices=True)
         new[rest] = new[ni[rest], nj[rest]]
-        sub = room[window]
-        sub[cells] = new[cells]
-        room[window] = sub
+        room[window][cells] = new[cells]          # room[window] is a view
 
 
 def _cut(room: np.ndarray, label: int, chain_flat: np.ndarray):
