@@ -93,15 +93,16 @@ def test_benchmark_bad_arguments(tmp_path):
 def test_benchmark_writes_tables_and_pictures(tmp_path):
     r = _cli('benchmark', 'synthetic', '--maps', 'synthetic_04,synthetic_01', '--points',
              '120000', '--jobs', '2', '--output', tmp_path / 'bench', '--pictures',
-             tmp_path / 'img', '--shift', '0.06,0,0', '-q')
+             tmp_path / 'img', '--shift', '0.06,0,0', '--scan-seed', '2', '-q')
     assert r.returncode == 0, r.stderr
     text = (tmp_path / 'bench' / 'synthetic.md').read_text()
     assert '| synthetic_04' in text or '[synthetic_04]' in text
     assert 'room_error_rate_pooled' in text
     data = json.loads((tmp_path / 'bench' / 'synthetic.json').read_text())
     assert [r['name'] for r in data['results']] == ['synthetic_01', 'synthetic_04']
-    # the command that reproduces the run, shift included
+    # the command that reproduces the run, shift and scan draw included
     assert '--shift 0.06,0,0' in data['command'] and data['shift'] == [0.06, 0.0, 0.0]
+    assert '--scan-seed 2' in data['command'] and data['scan_seed'] == 2
     assert data['command'] in text
     result = data['results'][1]
     assert result['metrics']['n_gt_rooms'] == 4 and result['n_points'] > 100_000
@@ -109,6 +110,31 @@ def test_benchmark_writes_tables_and_pictures(tmp_path):
     png = tmp_path / 'img' / 'synthetic' / 'synthetic_04.png'
     with Image.open(png) as im:
         assert im.size[0] >= 1000 and len(np.unique(np.asarray(im.convert('L')))) > 10
+
+
+@pytest.mark.parametrize('value', ['-1', '1.5', 'two'])
+def test_benchmark_scan_seed_must_be_a_whole_number(tmp_path, value):
+    r = _cli('benchmark', 'synthetic', '--scan-seed', value, '--output', tmp_path)
+    assert r.returncode == 2 and 'expected a whole number >= 0' in r.stderr
+    assert 'Traceback' not in r.stderr and not list(tmp_path.iterdir())
+
+
+def test_scan_seed_draws_another_scan_of_the_same_building():
+    from room_segmentation.evaluation.suites import build_suite
+
+    def load(seed):
+        cases = build_suite('synthetic', n_points=40_000, scan_seed=seed)
+        return [c for c in cases if c.name == 'synthetic_01'][0].load()
+
+    first, again, other = load(0), load(0), load(1)
+    np.testing.assert_array_equal(first.points, again.points)      # reproducible
+    # the same building and ground truth, another draw of the scan
+    np.testing.assert_array_equal(first.gt_raster, other.gt_raster)
+    assert np.array_equal(first.origin, other.origin)
+    assert len(other.points) == pytest.approx(len(first.points), rel=0.01)
+    assert not np.allclose(first.points[:1000], other.points[:1000])
+    with pytest.raises(ValueError, match='scan_seed must be >= 0'):
+        build_suite('synthetic', scan_seed=-2)
 
 
 def test_benchmark_shift_must_be_three_numbers(tmp_path):

@@ -232,6 +232,9 @@ def configure_benchmark_parser(parser: argparse.ArgumentParser) -> None:
                         help='suffix of the output names, e.g. an ablation variant')
     parser.add_argument('--points', metavar='N', type=int, default=300_000,
                         help='points per synthetic building (default 300000)')
+    parser.add_argument('--scan-seed', metavar='K', type=_scan_seed, default=0,
+                        help='scan the same buildings with random draw K (default 0; the '
+                             'scan-sampling check of docs/evaluation.md)')
     parser.add_argument('--shift', metavar='DX,DY,DZ', type=_shift,
                         help='translate every scan and its ground truth by this many metres '
                              '(the grid phase check of docs/evaluation.md)')
@@ -248,6 +251,16 @@ def _shift(text: str) -> tuple[float, float, float]:
     if len(values) != 3 or not all(np.isfinite(values)):
         raise argparse.ArgumentTypeError(f'expected three numbers DX,DY,DZ, got {text!r}')
     return values
+
+
+def _scan_seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f'expected a whole number >= 0, got {text!r}')
+    return value
 
 
 def _params(args):
@@ -285,7 +298,8 @@ def run_benchmark(args: argparse.Namespace) -> int:
 
     try:
         params = _params(args)
-        cases = _select(build_suite(args.suite, args.data, n_points=args.points), args.maps)
+        cases = _select(build_suite(args.suite, args.data, n_points=args.points,
+                                    scan_seed=args.scan_seed), args.maps)
         if args.jobs < 1:
             raise EvaluationInputError('--jobs must be >= 1')
         args.output.mkdir(parents=True, exist_ok=True)
@@ -314,6 +328,7 @@ def run_benchmark(args: argparse.Namespace) -> int:
         _write_text(args.output / f'{stem}.json', json.dumps(
             {'suite': args.suite, 'tag': args.tag, 'command': command, 'commit': commit,
              'shift': list(args.shift) if args.shift is not None else [0.0, 0.0, 0.0],
+             'scan_seed': args.scan_seed,
              'summary': summary,
              'params': params.to_dict(), 'results': results}, indent=1))
     except OSError as exc:
@@ -379,6 +394,8 @@ def _command_line(args) -> str:
         parts += ['--param', item]
     if getattr(args, 'shift', None) is not None:
         parts += ['--shift', ','.join(f'{v:g}' for v in args.shift)]
+    if getattr(args, 'scan_seed', 0):
+        parts += ['--scan-seed', str(args.scan_seed)]
     if args.tag:
         parts += ['--tag', args.tag]
     if args.suite == 'synthetic' and args.points != 300_000:

@@ -123,6 +123,21 @@ SYNTHETIC_BUILDINGS: tuple[dict, ...] = (
 MISSING_SCANNERS = {3: 0.3, 13: 0.3, 19: 0.3}
 """Synthetic case index -> fraction of tripods dropped (rooms seen only through doors)."""
 
+SCAN_SEED_STRIDE = 1000
+"""Scan seed ``k`` draws case ``i``'s scan from seed ``i + k * SCAN_SEED_STRIDE``."""
+
+
+def scan_seed_of(index: int, scan_seed: int) -> int:
+    """Seed of the scanner simulation of case ``index`` in scan draw ``scan_seed`` (0 = default).
+
+    The building (layout, extrusion, ground truth) stays that of case ``index``; only the
+    scan drawn from it changes: which tripods a room gets where there is a choice, which are
+    dropped, the rays and the range noise.
+    """
+    if scan_seed < 0:
+        raise ValueError(f'scan_seed must be >= 0, got {scan_seed}')
+    return index + SCAN_SEED_STRIDE * scan_seed
+
 
 def synthetic_tags(kwargs: dict, index: int) -> tuple[str, ...]:
     """Descriptive tags of a synthetic case."""
@@ -147,20 +162,22 @@ class SyntheticLoader:
     index: int
     kwargs: dict
     n_points: int
+    scan_seed: int = 0
 
     def __call__(self) -> Scan:
         from ..simulation import office_building, simulate
 
         layout = office_building(seed=self.index, **self.kwargs)
-        scan = simulate(layout, seed=self.index, n_points=self.n_points,
+        scan = simulate(layout, seed=scan_seed_of(self.index, self.scan_seed),
+                        n_points=self.n_points,
                         missing_scanners=MISSING_SCANNERS.get(self.index, 0.0))
         raster, origin = scan.gt_raster(0.05)
         return Scan(scan.points, scan.gt_labels, raster, origin, 0.05)
 
 
-def _synthetic_case(index: int, kwargs: dict, n_points: int) -> Case:
-    return Case(f'synthetic_{index:02d}', 'synthetic', SyntheticLoader(index, kwargs, n_points),
-                synthetic_tags(kwargs, index))
+def _synthetic_case(index: int, kwargs: dict, n_points: int, scan_seed: int) -> Case:
+    return Case(f'synthetic_{index:02d}', 'synthetic',
+                SyntheticLoader(index, kwargs, n_points, scan_seed), synthetic_tags(kwargs, index))
 
 
 # ------------------------------------------------------------------------------------------
@@ -190,24 +207,34 @@ def _map_case(name: str, suite: str, map_path: Path, gt_path: Path, fmt: str,
     return Case(name, suite, MapLoader(map_path, gt_path, fmt, seed), tags)
 
 
-def build_suite(name: str, data: str | Path | None = None, n_points: int = 300_000) -> list[Case]:
-    """The cases of suite ``name`` (one of :data:`SUITES`)."""
+def build_suite(name: str, data: str | Path | None = None, n_points: int = 300_000,
+                scan_seed: int = 0) -> list[Case]:
+    """The cases of suite ``name`` (one of :data:`SUITES`).
+
+    ``scan_seed`` > 0 scans the same buildings again with other random draws
+    (:func:`scan_seed_of`): the spread of the figures over draws is how much of a difference
+    between two runs the scan's sampling alone explains.
+    """
+    scan_seed_of(0, scan_seed)                       # validate it once, before any work
     if name == 'synthetic':
-        return [_synthetic_case(i, kw, n_points) for i, kw in enumerate(SYNTHETIC_BUILDINGS)]
+        return [_synthetic_case(i, kw, n_points, scan_seed)
+                for i, kw in enumerate(SYNTHETIC_BUILDINGS)]
     root = data_root(data)
     if name == 'ipa':
         folder = root / 'ipa_room_segmentation' / 'test_maps'
         cases = []
         for k, base in enumerate(IPA_MAPS):
             gt = folder / f'{base}_gt_segmentation.png'
+            seed = scan_seed_of(k, scan_seed)
             cases.append(_map_case(base, 'ipa', folder / f'{base}.png', gt, 'ipa',
-                                   ('plain',), k))
+                                   ('plain',), seed))
             cases.append(_map_case(f'{base}_furnitures', 'ipa',
                                    folder / f'{base}_furnitures.png', gt, 'ipa',
-                                   ('furnished',), k))
+                                   ('furnished',), seed))
         return cases
     if name == 'rose2':
         folder = root / 'rose2_luperto' / 'full_maps'
         return [_map_case(m, 'rose2', folder / m / '0_Map.png', folder / m / 'gt_used.png',
-                          'rose2', ('slam',), k) for k, m in enumerate(ROSE2_MAPS)]
+                          'rose2', ('slam',), scan_seed_of(k, scan_seed))
+                for k, m in enumerate(ROSE2_MAPS)]
     raise ValueError(f'unknown suite {name!r}; choose from {", ".join(SUITES)}')
