@@ -119,6 +119,13 @@ def test_benchmark_scan_seed_must_be_a_whole_number(tmp_path, value):
     assert 'Traceback' not in r.stderr and not list(tmp_path.iterdir())
 
 
+@pytest.mark.parametrize('value', ['0', '-5', 'dense', 'nan'])
+def test_benchmark_map_density_must_be_positive(tmp_path, value):
+    r = _cli('benchmark', 'rose2', '--map-density', value, '--output', tmp_path)
+    assert r.returncode == 2 and 'expected a number of points per m2 > 0' in r.stderr
+    assert 'Traceback' not in r.stderr and not list(tmp_path.iterdir())
+
+
 def test_scan_seed_draws_another_scan_of_the_same_building():
     from room_segmentation.evaluation.suites import build_suite
 

@@ -211,3 +211,18 @@ def test_doorway_lintels_in_a_wall_at_30_degrees(width, expected):
         assert not lintel[np.abs(across) > 4].any()     # nothing spills into the rooms
     else:
         assert not lintel.any()
+
+
+def test_benchmark_map_loader_density_and_scan_draw(tmp_path):
+    from room_segmentation.evaluation.suites import MapLoader
+
+    map_png, gt_png, _ = _two_room_images(tmp_path)
+    base = MapLoader(map_png, gt_png, 'ipa', seed=0)()
+    half = MapLoader(map_png, gt_png, 'ipa', seed=0, points_per_m2=600.0)()
+    other = MapLoader(map_png, gt_png, 'ipa', seed=1000)()
+    # the density is points per m2 of free floor: half of it, half the points
+    assert len(half.points) == pytest.approx(len(base.points) / 2, rel=0.05)
+    # another draw: the same building and ground truth, other rays
+    np.testing.assert_array_equal(other.gt_raster, base.gt_raster)
+    assert len(other.points) == pytest.approx(len(base.points), rel=0.02)
+    assert not np.allclose(other.points[:500], base.points[:500])

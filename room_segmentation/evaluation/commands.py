@@ -232,6 +232,9 @@ def configure_benchmark_parser(parser: argparse.ArgumentParser) -> None:
                         help='suffix of the output names, e.g. an ablation variant')
     parser.add_argument('--points', metavar='N', type=int, default=300_000,
                         help='points per synthetic building (default 300000)')
+    parser.add_argument('--map-density', metavar='PTS_PER_M2', type=_density,
+                        help='points per m2 of free floor in the scans of the ipa and rose2 '
+                             'maps (default 1200)')
     parser.add_argument('--scan-seed', metavar='K', type=_scan_seed, default=0,
                         help='scan the same buildings with random draw K (default 0; the '
                              'scan-sampling check of docs/evaluation.md)')
@@ -251,6 +254,16 @@ def _shift(text: str) -> tuple[float, float, float]:
     if len(values) != 3 or not all(np.isfinite(values)):
         raise argparse.ArgumentTypeError(f'expected three numbers DX,DY,DZ, got {text!r}')
     return values
+
+
+def _density(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = float('nan')
+    if not (np.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f'expected a number of points per m2 > 0, got {text!r}')
+    return value
 
 
 def _scan_seed(text: str) -> int:
@@ -299,7 +312,8 @@ def run_benchmark(args: argparse.Namespace) -> int:
     try:
         params = _params(args)
         cases = _select(build_suite(args.suite, args.data, n_points=args.points,
-                                    scan_seed=args.scan_seed), args.maps)
+                                    scan_seed=args.scan_seed, map_density=args.map_density),
+                        args.maps)
         if args.jobs < 1:
             raise EvaluationInputError('--jobs must be >= 1')
         args.output.mkdir(parents=True, exist_ok=True)
@@ -328,7 +342,7 @@ def run_benchmark(args: argparse.Namespace) -> int:
         _write_text(args.output / f'{stem}.json', json.dumps(
             {'suite': args.suite, 'tag': args.tag, 'command': command, 'commit': commit,
              'shift': list(args.shift) if args.shift is not None else [0.0, 0.0, 0.0],
-             'scan_seed': args.scan_seed,
+             'scan_seed': args.scan_seed, 'map_density': args.map_density,
              'summary': summary,
              'params': params.to_dict(), 'results': results}, indent=1))
     except OSError as exc:
@@ -396,6 +410,8 @@ def _command_line(args) -> str:
         parts += ['--shift', ','.join(f'{v:g}' for v in args.shift)]
     if getattr(args, 'scan_seed', 0):
         parts += ['--scan-seed', str(args.scan_seed)]
+    if getattr(args, 'map_density', None) is not None and args.suite != 'synthetic':
+        parts += ['--map-density', f'{args.map_density:g}']
     if args.tag:
         parts += ['--tag', args.tag]
     if args.suite == 'synthetic' and args.points != 300_000:

@@ -13,7 +13,7 @@ repository; nothing is copied.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import os
 from pathlib import Path
 from typing import Callable
@@ -191,31 +191,39 @@ class MapLoader:
     gt_path: Path
     fmt: str
     seed: int
+    points_per_m2: float | None = None
 
     def __call__(self) -> Scan:
-        from ..simulation.maps import extrude_map
+        from ..simulation.maps import ExtrusionParams, extrude_map
 
         for p in (self.map_path, self.gt_path):
             if not p.is_file():
                 raise FileNotFoundError(f'missing data file {p} (set --data)')
-        s = extrude_map(self.map_path, self.gt_path, self.fmt, seed=self.seed)
+        params = None
+        if self.points_per_m2 is not None:
+            params = replace(ExtrusionParams(), points_per_m2=float(self.points_per_m2))
+        s = extrude_map(self.map_path, self.gt_path, self.fmt, seed=self.seed, params=params)
         return Scan(s.points, s.gt_labels, s.gt_raster, s.origin, s.resolution)
 
 
 def _map_case(name: str, suite: str, map_path: Path, gt_path: Path, fmt: str,
-              tags: tuple[str, ...], seed: int) -> Case:
-    return Case(name, suite, MapLoader(map_path, gt_path, fmt, seed), tags)
+              tags: tuple[str, ...], seed: int, points_per_m2: float | None) -> Case:
+    return Case(name, suite, MapLoader(map_path, gt_path, fmt, seed, points_per_m2), tags)
 
 
 def build_suite(name: str, data: str | Path | None = None, n_points: int = 300_000,
-                scan_seed: int = 0) -> list[Case]:
+                scan_seed: int = 0, map_density: float | None = None) -> list[Case]:
     """The cases of suite ``name`` (one of :data:`SUITES`).
 
-    ``scan_seed`` > 0 scans the same buildings again with other random draws
-    (:func:`scan_seed_of`): the spread of the figures over draws is how much of a difference
-    between two runs the scan's sampling alone explains.
+    ``n_points`` is the size of each synthetic scan. ``map_density`` [points per m2 of free
+    floor] is the density of the scans of the extruded maps (ipa, rose2); None =
+    ``ExtrusionParams.points_per_m2``. ``scan_seed`` > 0 scans the same buildings again with
+    other random draws (:func:`scan_seed_of`): the spread of the figures over draws is how
+    much of a difference between two runs the scan's sampling alone explains.
     """
     scan_seed_of(0, scan_seed)                       # validate it once, before any work
+    if map_density is not None and not (np.isfinite(map_density) and map_density > 0):
+        raise ValueError(f'map_density must be > 0 points per m2, got {map_density}')
     if name == 'synthetic':
         return [_synthetic_case(i, kw, n_points, scan_seed)
                 for i, kw in enumerate(SYNTHETIC_BUILDINGS)]
@@ -227,14 +235,14 @@ def build_suite(name: str, data: str | Path | None = None, n_points: int = 300_0
             gt = folder / f'{base}_gt_segmentation.png'
             seed = scan_seed_of(k, scan_seed)
             cases.append(_map_case(base, 'ipa', folder / f'{base}.png', gt, 'ipa',
-                                   ('plain',), seed))
+                                   ('plain',), seed, map_density))
             cases.append(_map_case(f'{base}_furnitures', 'ipa',
                                    folder / f'{base}_furnitures.png', gt, 'ipa',
-                                   ('furnished',), seed))
+                                   ('furnished',), seed, map_density))
         return cases
     if name == 'rose2':
         folder = root / 'rose2_luperto' / 'full_maps'
         return [_map_case(m, 'rose2', folder / m / '0_Map.png', folder / m / 'gt_used.png',
-                          'rose2', ('slam',), scan_seed_of(k, scan_seed))
+                          'rose2', ('slam',), scan_seed_of(k, scan_seed), map_density)
                 for k, m in enumerate(ROSE2_MAPS)]
     raise ValueError(f'unknown suite {name!r}; choose from {", ".join(SUITES)}')
