@@ -126,6 +126,12 @@ def test_benchmark_map_density_must_be_positive(tmp_path, value):
     assert 'Traceback' not in r.stderr and not list(tmp_path.iterdir())
 
 
+def test_benchmark_map_density_is_for_the_map_suites(tmp_path):
+    r = _cli('benchmark', 'synthetic', '--map-density', '2400', '--output', tmp_path)
+    assert r.returncode == 1 and '--map-density sets the scans of the ipa and rose2' in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not list(tmp_path.iterdir())
+
+
 def test_scan_seed_draws_another_scan_of_the_same_building():
     from room_segmentation.evaluation.suites import build_suite
 

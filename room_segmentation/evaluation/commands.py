@@ -311,6 +311,9 @@ def run_benchmark(args: argparse.Namespace) -> int:
 
     try:
         params = _params(args)
+        if args.map_density is not None and args.suite == 'synthetic':
+            raise EvaluationInputError('--map-density sets the scans of the ipa and rose2 maps; '
+                                       'the synthetic scans take --points')
         cases = _select(build_suite(args.suite, args.data, n_points=args.points,
                                     scan_seed=args.scan_seed, map_density=args.map_density),
                         args.maps)
