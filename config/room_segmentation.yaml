@@ -73,4 +73,5 @@ room_segmentation_node:
     busy_max_distance: 0.6  # A busy voxel farther than this from every labelled free voxel stays unlabelled [m].
     roofed_reach: 1.0  # A room's label spreads this far beyond its interior over roofed floor, without crossing a wall (floor in a furniture shadow, a niche) [m]; 0 = off (the paper's §3.4).
     roofed_min_headroom: 1.0  # A column is roofed when its free voxels between the lowest and highest busy voxel add up to at least this [m].
+    roofed_neighbourhood: 0.0  # The lowest and highest busy voxel of a column are taken over the columns within this distance, so a floor and a ceiling the scan sampled sparsely (far from the tripods) still roof it [m]; 0 = the column's own.
     random_seed: 0  # Seed for every random choice (direction sampling, k-means initialisation).

@@ -113,6 +113,25 @@ def test_roofed_columns_need_a_roof_with_headroom_between_busy_voxels():
                                   [True, False, False, True, True])
 
 
+def test_sparsely_sampled_floor_and_ceiling_roof_their_columns_with_a_neighbourhood():
+    # 0.2 m voxels, 2.4 m high. A room x 1-10 whose stacks hold a floor hit or a ceiling hit,
+    # alternately (a far, sparse stretch of a scan), walls at x = 0 and x = 11, the ground
+    # outside at x 12-15.
+    busy = np.zeros((16, 3, 12), dtype=bool)
+    busy[[0, 11], :, :] = True
+    busy[1:11:2, :, 0] = True                     # floor hits
+    busy[2:11:2, :, 11] = True                    # ceiling hits
+    busy[12:, :, 0] = True                        # ground outside
+    own = roofed_columns(busy, 0.2, 1.0)
+    assert not own.any()                          # no stack holds both
+    near = roofed_columns(busy, 0.2, 1.0, neighbourhood=0.2)
+    np.testing.assert_array_equal(near[:, 1], [False] + [True] * 10 + [False, True] + [False] * 3)
+    # the walls stay unroofed, and so does the ground beyond the stack next to the wall
+    assert not near[[0, 11, 13, 14, 15]].any()
+    # a window of less than one voxel is the stack alone
+    np.testing.assert_array_equal(roofed_columns(busy, 0.2, 1.0, neighbourhood=0.05), own)
+
+
 def test_roofed_floor_takes_the_nearest_room_within_reach_and_not_through_walls():
     # 0.1 m cells. Room 0 (x 0-9) and room 1 (x 21-30) are labelled; between them the roofed
     # floor x 10-20 with a wall at x = 15 that has a door at y 0-1; a roofed strip at x 10-14

@@ -29,11 +29,17 @@ def label_stacks(room_map: np.ndarray, interior: np.ndarray) -> np.ndarray:
     return np.where(interior, labels, -1).astype(np.int32)
 
 
-def roofed_columns(busy: np.ndarray, voxel_size: float, min_headroom: float) -> np.ndarray:
+def roofed_columns(busy: np.ndarray, voxel_size: float, min_headroom: float,
+                   neighbourhood: float = 0.0) -> np.ndarray:
     """Columns with a roof: free voxels between the lowest and highest busy voxel.
 
     A floor under a ceiling, a table or a lintel is roofed; a wall (busy all the way up) and
-    the ground outside (nothing above it) are not.
+    the ground outside (nothing above it) are not. Far from every tripod a scan samples the
+    floor and the ceiling a few points per square metre, so most stacks there hold a floor
+    hit or a ceiling hit, not both. With ``neighbourhood`` > 0 the lowest and the highest
+    busy voxel are taken over the stacks within that distance (a square window), and the
+    stack's own busy voxels are what is not free between them: a wall stays unroofed, and
+    the ground outside is roofed only right beside a wall.
 
     Parameters
     ----------
@@ -41,14 +47,26 @@ def roofed_columns(busy: np.ndarray, voxel_size: float, min_headroom: float) -> 
     voxel_size : float [m]
     min_headroom : float [m]
         Least total height of the free voxels between the lowest and highest busy voxel.
+    neighbourhood : float [m]
+        Half-width of the window of stacks whose floor and roof count; 0 = the stack's own.
 
     Returns
     -------
     (nx, ny) bool ndarray
     """
     count = busy.sum(axis=2)
-    free_between = highest_layer(busy) - busy.argmax(axis=2) + 1 - count
-    return (count >= 2) & (free_between * voxel_size >= min_headroom - 1e-9)
+    steps = int(round(neighbourhood / voxel_size))
+    if steps <= 0:
+        free_between = highest_layer(busy) - busy.argmax(axis=2) + 1 - count
+        return (count >= 2) & (free_between * voxel_size >= min_headroom - 1e-9)
+    nz = busy.shape[2]
+    size = 2 * steps + 1
+    low = ndimage.minimum_filter(np.where(count > 0, busy.argmax(axis=2), nz), size=size,
+                                 mode='constant', cval=nz)
+    high = ndimage.maximum_filter(np.where(count > 0, highest_layer(busy), -1), size=size,
+                                  mode='constant', cval=-1)
+    free_between = high - low + 1 - count
+    return (high > low) & (free_between * voxel_size >= min_headroom - 1e-9)
 
 
 def extend_under_roof(room_map: np.ndarray, roofed: np.ndarray, voxel_size: float,

@@ -149,6 +149,7 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     'busy_max_distance': Interval(float, 0.0, None, closed_low=False),
     'roofed_reach': Interval(float, 0.0, None),
     'roofed_min_headroom': Interval(float, 0.0, None, closed_low=False),
+    'roofed_neighbourhood': Interval(float, 0.0, 2.0),
     # reproducibility
     'random_seed': Interval(int, 0, 2**32 - 1),
 }
@@ -316,6 +317,10 @@ class SegmentationParams:
     roofed_min_headroom: float = 1.0
     """A column is roofed when its free voxels between the lowest and highest busy voxel
     add up to at least this [m]."""
+    roofed_neighbourhood: float = 0.0
+    """The lowest and highest busy voxel of a column are taken over the columns within this
+    distance, so a floor and a ceiling the scan sampled sparsely (far from the tripods) still
+    roof it [m]; 0 = the column's own."""
 
     random_seed: int = 0
     """Seed for every random choice (direction sampling, k-means initialisation)."""

@@ -178,7 +178,8 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
 
     with prof.stage('labeling'):
         if params.roofed_reach > 0:
-            roofed = labeling.roofed_columns(busy, s, params.roofed_min_headroom)
+            roofed = labeling.roofed_columns(busy, s, params.roofed_min_headroom,
+                                             params.roofed_neighbourhood)
             room_map = labeling.extend_under_roof(room_map, roofed, s, params.roofed_reach)
         stack_labels = np.broadcast_to(room_map[:, :, None], grid.shape)
         voxel_labels = np.where(occupied | interior_mask, stack_labels, -1).astype(np.int32)
