@@ -20,6 +20,7 @@ import json
 from pathlib import Path
 import shlex
 import sys
+from typing import Callable
 
 import numpy as np
 
@@ -246,34 +247,25 @@ def configure_benchmark_parser(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('-q', '--quiet', action='store_true', help='no progress on stderr')
 
 
-def _shift(text: str) -> tuple[float, float, float]:
-    try:
-        values = tuple(float(v) for v in text.split(','))
-    except ValueError:
-        values = ()
-    if len(values) != 3 or not all(np.isfinite(values)):
-        raise argparse.ArgumentTypeError(f'expected three numbers DX,DY,DZ, got {text!r}')
-    return values
+def _argument_type(convert: Callable[[str], object], valid: Callable[[object], bool],
+                   expected: str) -> Callable[[str], object]:
+    """An argparse ``type``: ``convert(text)``, refused with one line unless ``valid``."""
+    def parse(text: str):
+        try:
+            value = convert(text)
+        except ValueError:
+            value = None
+        if value is None or not valid(value):
+            raise argparse.ArgumentTypeError(f'expected {expected}, got {text!r}')
+        return value
+    return parse
 
 
-def _density(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = float('nan')
-    if not (np.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f'expected a number of points per m2 > 0, got {text!r}')
-    return value
-
-
-def _scan_seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if value < 0:
-        raise argparse.ArgumentTypeError(f'expected a whole number >= 0, got {text!r}')
-    return value
+_shift = _argument_type(lambda text: tuple(float(v) for v in text.split(',')),
+                        lambda v: len(v) == 3 and all(np.isfinite(v)), 'three numbers DX,DY,DZ')
+_density = _argument_type(float, lambda v: np.isfinite(v) and v > 0,
+                          'a number of points per m2 > 0')
+_scan_seed = _argument_type(int, lambda v: v >= 0, 'a whole number >= 0')
 
 
 def _params(args):
