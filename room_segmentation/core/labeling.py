@@ -54,18 +54,17 @@ def roofed_columns(busy: np.ndarray, voxel_size: float, min_headroom: float,
     -------
     (nx, ny) bool ndarray
     """
-    count = busy.sum(axis=2)
-    steps = int(round(neighbourhood / voxel_size))
-    if steps <= 0:
-        free_between = highest_layer(busy) - busy.argmax(axis=2) + 1 - count
-        return (count >= 2) & (free_between * voxel_size >= min_headroom - 1e-9)
     nz = busy.shape[2]
-    size = 2 * steps + 1
-    low = ndimage.minimum_filter(np.where(count > 0, busy.argmax(axis=2), nz), size=size,
-                                 mode='constant', cval=nz)
-    high = ndimage.maximum_filter(np.where(count > 0, highest_layer(busy), -1), size=size,
-                                  mode='constant', cval=-1)
+    count = busy.sum(axis=2)
+    low = np.where(count > 0, busy.argmax(axis=2), nz)        # empty stacks: no floor ...
+    high = np.where(count > 0, highest_layer(busy), -1)       # ... and no roof
+    steps = int(round(neighbourhood / voxel_size))
+    if steps > 0:
+        size = 2 * steps + 1
+        low = ndimage.minimum_filter(low, size=size, mode='constant', cval=nz)
+        high = ndimage.maximum_filter(high, size=size, mode='constant', cval=-1)
     free_between = high - low + 1 - count
+    # high > low: two busy layers (in one stack, at least two busy voxels)
     return (high > low) & (free_between * voxel_size >= min_headroom - 1e-9)
 
 

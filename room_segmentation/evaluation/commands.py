@@ -405,7 +405,7 @@ def _command_line(args) -> str:
         parts += ['--shift', ','.join(f'{v:g}' for v in args.shift)]
     if getattr(args, 'scan_seed', 0):
         parts += ['--scan-seed', str(args.scan_seed)]
-    if getattr(args, 'map_density', None) is not None and args.suite != 'synthetic':
+    if getattr(args, 'map_density', None) is not None:
         parts += ['--map-density', f'{args.map_density:g}']
     if args.tag:
         parts += ['--tag', args.tag]
