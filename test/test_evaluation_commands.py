@@ -106,6 +106,10 @@ def test_benchmark_writes_tables_and_pictures(tmp_path):
     assert data['command'] in text
     result = data['results'][1]
     assert result['metrics']['n_gt_rooms'] == 4 and result['n_points'] > 100_000
+    # the ceilings: perfect merging can only add recall, filling the floor only more
+    d, m = result['diagnosis'], result['metrics']
+    assert m['recall_micro'] <= d['merge_recall'] <= d['fill_recall'] <= 100.0
+    assert '| **mean** |' in text and data['summary']['fill_iou'] >= data['summary']['merge_iou']
     assert result['seconds'] > 0 and result['peak_rss_bytes'] > 0
     png = tmp_path / 'img' / 'synthetic' / 'synthetic_04.png'
     with Image.open(png) as im:

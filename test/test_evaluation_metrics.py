@@ -6,7 +6,9 @@ import pytest
 from room_segmentation.evaluation.metrics import (
     adjusted_rand_index,
     evaluate_points,
+    fill_unlabelled_by_ground_truth,
     floor_metrics,
+    merge_segments_by_ground_truth,
     rasterize_labels,
 )
 
@@ -120,3 +122,65 @@ def test_evaluate_points_on_a_dense_two_room_cloud():
     m = evaluate_points(pts, gt_pts, gt, np.zeros(2), 0.05, gt_labels=gt_pts)
     assert m.room_errors == 0 and m.ari == pytest.approx(1.0)
     assert m.iou_mean_gt > 95.0
+
+
+def test_merge_ceiling_undoes_a_split_and_keeps_a_merge():
+    gt = _two_rooms()
+    split = gt.copy()
+    split[30:] = 2                                     # room 1 in two pieces of 200
+    m = floor_metrics(gt, merge_segments_by_ground_truth(gt, split))
+    assert (m.n_pred_rooms, m.recall_micro, m.iou_mean_gt) == (2, 100.0, 100.0)
+    one = np.zeros_like(gt)                            # both rooms in one segment
+    m = floor_metrics(gt, merge_segments_by_ground_truth(gt, one))
+    assert (m.n_pred_rooms, m.recall_micro, m.iou_mean_gt) == (1, 100.0, 50.0)
+
+
+def test_merge_ceiling_cannot_move_a_boundary():
+    gt = _two_rooms()
+    pred = np.zeros_like(gt)
+    pred[25:] = 1                                      # 100 cells of room 1 in segment 0
+    pred[35:] = 2                                      # room 1's rest in two pieces
+    m = floor_metrics(gt, merge_segments_by_ground_truth(gt, pred))
+    assert m.recall_micro == pytest.approx(100.0 * (1 + 300 / 400) / 2)
+    assert m.iou_mean_gt == pytest.approx(100.0 * (400 / 500 + 300 / 400) / 2)
+
+
+def test_fill_ceiling_labels_the_unlabelled_floor_of_each_room():
+    gt = _two_rooms()
+    gt[:, 15:] = -1                                     # a wall strip outside every room
+    pred = np.where(gt >= 0, gt, 5)
+    pred[30:] = -1                                     # half of room 1 unlabelled
+    filled = fill_unlabelled_by_ground_truth(gt, pred)
+    assert np.all(filled[30:, 15:] == -1)             # outside the rooms: untouched
+    m = floor_metrics(gt, filled)
+    assert (m.recall_micro, m.iou_mean_gt) == (100.0, 100.0)
+    none = np.full_like(gt, -1)                        # a room with no segment gets its own
+    m = floor_metrics(gt, fill_unlabelled_by_ground_truth(gt, none))
+    assert (m.n_pred_rooms, m.recall_micro, m.precision_micro) == (2, 100.0, 100.0)
+
+
+def test_merge_ceiling_matches_a_brute_force_relabelling():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        gt = rng.integers(-1, 4, size=(12, 9))
+        pred = rng.integers(-1, 6, size=(12, 9))
+        got = merge_segments_by_ground_truth(gt, pred)
+        for seg in np.unique(pred[pred >= 0]):
+            rooms = gt[(pred == seg) & (gt >= 0)]
+            cells = got[pred == seg]
+            assert len(np.unique(cells)) == 1
+            if len(rooms) == 0:
+                assert cells[0] == seg
+                continue
+            ids, counts = np.unique(rooms, return_counts=True)
+            same = [s for s in np.unique(pred[pred >= 0]) if s != seg]
+            for other in same:
+                other_rooms = gt[(pred == other) & (gt >= 0)]
+                if len(other_rooms) == 0:
+                    continue
+                o_ids, o_counts = np.unique(other_rooms, return_counts=True)
+                joined = got[pred == other][0] == cells[0]
+                assert joined == (o_ids[np.argmax(o_counts)] == ids[np.argmax(counts)])
+        assert np.all(got[pred < 0] == -1)
+    with pytest.raises(ValueError, match='differ in shape'):
+        merge_segments_by_ground_truth(np.zeros((3, 3)), np.zeros((3, 4)))

@@ -8,7 +8,12 @@ For every case: build its scan (simulation or map extrusion), run
 * ``leak %``: interior cells farther than 0.5 m from every ground-truth room;
 * ``labelled %``: ground-truth floor cells with a predicted room (§3.3-3.4);
 * ``merged``: ground-truth rooms whose largest segment is also the largest of another room;
-* ``split``: ground-truth rooms covered for >= 20 % each by two or more segments.
+* ``split``: ground-truth rooms covered for >= 20 % each by two or more segments;
+* ``merge ceiling``: recall and IoU once the segments are joined as the ground truth would join
+  them (:func:`.metrics.merge_segments_by_ground_truth`), i.e. with perfect merging after
+  §3.3; ``+ fill``: and with the unlabelled ground-truth floor given its room's segment
+  (:func:`.metrics.fill_unlabelled_by_ground_truth`). What these still miss lies in segments
+  that cross a ground-truth boundary.
 """
 
 from __future__ import annotations
@@ -29,7 +34,9 @@ from .metrics import (
     FloorMetrics,
     adjusted_rand_index,
     evaluate_points,
+    fill_unlabelled_by_ground_truth,
     floor_metrics,
+    merge_segments_by_ground_truth,
     rasterize_labels,
 )
 from .suites import Case
@@ -88,7 +95,9 @@ def diagnose(seg, gt: np.ndarray, origin: np.ndarray, cell: float, pred: np.ndar
         voxel band along walls is busy, so it does not count as a miss); leak_pct: interior area
         farther than 0.5 m from every ground-truth room; labelled_pct: ground-truth floor with a
         predicted room (§3.3-3.4); merged: ground-truth rooms whose largest segment is also the
-        largest of another room; split: rooms covered >= 20 % each by two or more segments.
+        largest of another room; split: rooms covered >= 20 % each by two or more segments;
+        merge_recall, merge_iou: recall micro and IoU mean gt [%] with the segments merged by
+        the ground truth; fill_recall, fill_iou: the same with the unlabelled floor filled too.
     """
     from scipy import ndimage
 
@@ -118,12 +127,19 @@ def diagnose(seg, gt: np.ndarray, origin: np.ndarray, cell: float, pred: np.ndar
             split += 1
     values = list(best_of.values())
     merged = sum(1 for v in values if values.count(v) > 1)
+    joined = merge_segments_by_ground_truth(gt, pred)
+    ceiling = floor_metrics(gt, joined)
+    filled = floor_metrics(gt, fill_unlabelled_by_ground_truth(gt, joined))
     return {
         'interior_pct': round(100.0 * float(covered[in_gt].mean()), 1),
         'leak_pct': round(100.0 * float((inter & ~near_gt).sum()) / max(1, inter.sum()), 1),
         'labelled_pct': round(100.0 * float((pred[in_gt] >= 0).mean()), 1),
         'merged': merged,
         'split': split,
+        'merge_recall': round(ceiling.recall_micro, 2),
+        'merge_iou': round(ceiling.iou_mean_gt, 2),
+        'fill_recall': round(filled.recall_micro, 2),
+        'fill_iou': round(filled.iou_mean_gt, 2),
     }
 
 
@@ -223,6 +239,7 @@ def _report(result: dict, progress: Callable[[str], None] | None) -> None:
 # ------------------------------------------------------------------------------------------
 _MEAN_KEYS = ('precision_micro', 'precision_macro', 'recall_micro', 'recall_macro',
               'iou_mean_gt', 'room_error_rate', 'ari')
+_CEILING_KEYS = ('merge_recall', 'merge_iou', 'fill_recall', 'fill_iou')
 
 
 def summarize(results: list[dict]) -> dict:
@@ -234,6 +251,10 @@ def summarize(results: list[dict]) -> dict:
     for key in _MEAN_KEYS:
         vals = [r['metrics'][key] for r in scored if r['metrics'][key] is not None]
         out[key] = float(np.mean(vals)) if vals else None   # unrounded: bars compare it
+    for key in _CEILING_KEYS:
+        vals = [r['diagnosis'][key] for r in scored if key in (r.get('diagnosis') or {})]
+        if len(vals) == len(scored):
+            out[key] = round(float(np.mean(vals)), 2)
     gt_rooms = sum(r['metrics']['n_gt_rooms'] for r in scored)
     errors = sum(r['metrics']['room_errors'] for r in scored)
     out['n_gt_rooms'] = gt_rooms
@@ -313,20 +334,32 @@ def markdown_report(suite: str, results: list[dict], summary: dict, command: str
               'interior % = ground-truth floor within one voxel of interior free space (§3.1); '
               'leak % = interior area farther than 0.5 m from every ground-truth room; '
               'labelled % = ground-truth floor with a predicted room (§3.3-3.4); merged / split '
-              '= ground-truth rooms merged with another / split into several segments (§3.3).',
-              '', '| map | interior % | leak % | labelled % | merged | split | note |',
-              '|---|---|---|---|---|---|---|']
+              '= ground-truth rooms merged with another / split into several segments (§3.3); '
+              'R / IoU merged = recall micro / IoU mean gt with the segments joined as the '
+              'ground truth would join them (perfect merging after §3.3); + filled = also with '
+              'the unlabelled ground-truth floor given the segment of its room. What these miss '
+              'lies in segments that cross a ground-truth boundary.',
+              '', '| map | interior % | leak % | labelled % | merged | split | R / IoU merged | '
+              'R / IoU merged + filled | note |', '|' + '---|' * 9]
     for r in results:
         d = r['diagnosis']
         if not d:
-            lines.append(f'| {r["name"]} | - | - | - | - | - | {r["error"] or ""} |')
+            lines.append(f'| {r["name"]} | - | - | - | - | - | - | - | {r["error"] or ""} |')
             continue
         lines.append(f'| {r["name"]} | {d["interior_pct"]} | {d["leak_pct"]} | '
                      f'{d["labelled_pct"]} | {d["merged"]} | {d["split"]} | '
-                     f'{_diagnosis_note(d)} |')
+                     f'{_pair(d, "merge")} | {_pair(d, "fill")} | {_diagnosis_note(d)} |')
+    if any(k in summary for k in _CEILING_KEYS):
+        lines.append(f'| **mean** | | | | | | {_pair(summary, "merge")} | '
+                     f'{_pair(summary, "fill")} | |')
     lines += ['', '## Parameters', '', '```json', json.dumps(params, indent=1, sort_keys=True),
               '```', '']
     return '\n'.join(lines)
+
+
+def _pair(d: dict, kind: str) -> str:
+    """'recall / IoU' of a ceiling ('merge' or 'fill'), '-' when not recorded."""
+    return f'{_fmt(d.get(kind + "_recall"))} / {_fmt(d.get(kind + "_iou"))}'
 
 
 def _diagnosis_note(d: dict) -> str:

@@ -91,10 +91,7 @@ def floor_metrics(gt: np.ndarray, pred: np.ndarray, min_region_cells: int = 100,
     FloorMetrics
         With an empty prediction: recall, precision and IoU are 0 and every room is an error.
     """
-    gt = np.asarray(gt)
-    pred = np.asarray(pred)
-    if gt.shape != pred.shape:
-        raise ValueError(f'gt and pred rasters differ in shape: {gt.shape} vs {pred.shape}')
+    gt, pred = _same_shape(gt, pred)
     mask = (gt >= 0) if domain is None else np.asarray(domain, dtype=bool)
     g = np.where(mask, gt, -1).ravel()
     p = np.where(mask, pred, -1).ravel()
@@ -128,6 +125,80 @@ def floor_metrics(gt: np.ndarray, pred: np.ndarray, min_region_cells: int = 100,
         recall_macro=100.0 * float(overlap.max(axis=1).sum() / r_size.sum()),
         iou_mean_gt=100.0 * float(best_iou.mean()),
         best_iou=[round(float(v), 4) for v in best_iou])
+
+
+def merge_segments_by_ground_truth(gt: np.ndarray, pred: np.ndarray) -> np.ndarray:
+    """The predicted segments joined as the ground truth would join them.
+
+    Every segment ``S_j`` is given to the ground-truth room holding most of its cells,
+    ``argmax_i O_ij``, and all segments given to the same room become one segment. Segments
+    with no ground-truth cell keep their own label. Scoring the result with
+    :func:`floor_metrics` gives what a perfect merging step after the segmentation would
+    reach: the loss that remains is that of segments lying across a ground-truth boundary,
+    which no merge can undo (a diagnostic, not a metric of the field).
+
+    Parameters
+    ----------
+    gt, pred : (nx, ny) int
+        Ground-truth room and predicted segment per cell, -1 = none (as for
+        :func:`floor_metrics`).
+
+    Returns
+    -------
+    (nx, ny) int64
+        Segment id per cell, -1 where ``pred`` is -1.
+    """
+    gt, pred = _same_shape(gt, pred)
+    out = pred.astype(np.int64)
+    both = (gt >= 0) & (pred >= 0)
+    if not both.any():
+        return out
+    offset = int(pred.max()) + 1
+    pairs, counts = np.unique(np.stack([pred[both], gt[both]]), axis=1, return_counts=True)
+    order = np.lexsort((-counts, pairs[0]))             # per segment, largest overlap first
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = pairs[0, order[1:]] != pairs[0, order[:-1]]
+    seg_ids, room_of = pairs[0, order[first]], pairs[1, order[first]]
+    idx = np.searchsorted(seg_ids, pred)
+    hit = (pred >= 0) & (seg_ids[np.minimum(idx, len(seg_ids) - 1)] == pred)
+    out[hit] = offset + room_of[idx[hit]]
+    return out
+
+
+def fill_unlabelled_by_ground_truth(gt: np.ndarray, pred: np.ndarray) -> np.ndarray:
+    """Ground-truth floor without a segment given the segment that covers most of its room.
+
+    A cell of room ``R_i`` with ``pred == -1`` takes ``argmax_j O_ij``, or a new label of
+    its own when no segment touches the room. Scoring the result with :func:`floor_metrics`
+    gives what a perfect labelling of the floor the segmentation left unlabelled would
+    reach (a diagnostic, not a metric of the field).
+
+    Parameters
+    ----------
+    gt, pred : (nx, ny) int
+        As for :func:`merge_segments_by_ground_truth`.
+
+    Returns
+    -------
+    (nx, ny) int64
+        ``pred`` with the unlabelled ground-truth cells filled.
+    """
+    gt, pred = _same_shape(gt, pred)
+    out = pred.astype(np.int64)
+    offset = int(max(pred.max(), -1)) + 1
+    for room in np.unique(gt[(gt >= 0) & (pred < 0)]):
+        cells = gt == room
+        seg_ids, counts = np.unique(pred[cells & (pred >= 0)], return_counts=True)
+        out[cells & (pred < 0)] = (seg_ids[np.argmax(counts)] if len(seg_ids)
+                                   else offset + room)
+    return out
+
+
+def _same_shape(gt, pred) -> tuple[np.ndarray, np.ndarray]:
+    gt, pred = np.asarray(gt), np.asarray(pred)
+    if gt.shape != pred.shape:
+        raise ValueError(f'gt and pred rasters differ in shape: {gt.shape} vs {pred.shape}')
+    return gt, pred
 
 
 def _drop_small(labels: np.ndarray, min_cells: int) -> np.ndarray:
