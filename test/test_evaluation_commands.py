@@ -41,6 +41,21 @@ def test_evaluate_labelled_ply_against_per_point_ground_truth(tmp_path):
     assert m['recall_micro'] == pytest.approx(100.0) and m['ari'] == pytest.approx(0.0)
 
 
+def test_evaluate_reports_what_a_perfect_merge_would_reach(tmp_path):
+    pts, gt = _two_room_cloud()
+    split = np.where(pts[:, 0] >= 3.0, 2, gt)            # the second room in two pieces
+    write_labelled_ply(tmp_path / 'pred.ply', pts, split)
+    np.save(tmp_path / 'gt.npy', gt)
+    r = _cli('evaluate', tmp_path / 'pred.ply', tmp_path / 'gt.npy', '--json',
+             tmp_path / 'm.json')
+    assert r.returncode == 0, r.stderr
+    m = json.loads((tmp_path / 'm.json').read_text())
+    assert m['recall_micro'] < 90 and m['n_pred_rooms'] == 3
+    assert m['ceilings']['merge_recall'] == pytest.approx(100.0)
+    assert m['ceilings']['merge_iou'] == pytest.approx(100.0)
+    assert 'recall / IoU % if merged by the ground truth: 100.00 / 100.00' in r.stdout
+
+
 def test_evaluate_labels_npy_with_points_against_a_gt_image(tmp_path):
     pts, gt = _two_room_cloud()
     np.save(tmp_path / 'labels.npy', gt)

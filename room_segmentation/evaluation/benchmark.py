@@ -33,10 +33,9 @@ import numpy as np
 from .metrics import (
     FloorMetrics,
     adjusted_rand_index,
+    ceilings,
     evaluate_points,
-    fill_unlabelled_by_ground_truth,
     floor_metrics,
-    merge_segments_by_ground_truth,
     rasterize_labels,
 )
 from .suites import Case
@@ -127,19 +126,13 @@ def diagnose(seg, gt: np.ndarray, origin: np.ndarray, cell: float, pred: np.ndar
             split += 1
     values = list(best_of.values())
     merged = sum(1 for v in values if values.count(v) > 1)
-    joined = merge_segments_by_ground_truth(gt, pred)
-    ceiling = floor_metrics(gt, joined)
-    filled = floor_metrics(gt, fill_unlabelled_by_ground_truth(gt, joined))
     return {
         'interior_pct': round(100.0 * float(covered[in_gt].mean()), 1),
         'leak_pct': round(100.0 * float((inter & ~near_gt).sum()) / max(1, inter.sum()), 1),
         'labelled_pct': round(100.0 * float((pred[in_gt] >= 0).mean()), 1),
         'merged': merged,
         'split': split,
-        'merge_recall': round(ceiling.recall_micro, 2),
-        'merge_iou': round(ceiling.iou_mean_gt, 2),
-        'fill_recall': round(filled.recall_micro, 2),
-        'fill_iou': round(filled.iou_mean_gt, 2),
+        **ceilings(gt, pred),
     }
 
 

@@ -6,7 +6,8 @@ evaluate PRED GT
     (``--gt-format ipa|rose2``; cell (0, 0) at ``--origin``, default 0 0, 0.05 m cells), a
     ``.npy`` of one room id per point (same order as PRED; the floor raster is then the majority
     ground-truth label per ``--cell`` cell), or a 2D ``.npy`` raster with ``--origin`` and
-    ``--cell``.  Prints every metric of :mod:`.metrics`; ``--json`` also writes them.
+    ``--cell``.  Prints every metric of :mod:`.metrics` and the merge and fill ceilings
+    (:func:`.metrics.ceilings`); ``--json`` also writes them.
 
 benchmark SUITE
     Runs the pipeline over a suite (synthetic, ipa, rose2) and writes
@@ -166,6 +167,12 @@ def format_metrics(m: FloorMetrics) -> str:
             ('recall macro %', f'{m.recall_macro:.2f}'),
             ('IoU mean gt %', f'{m.iou_mean_gt:.2f}'),
             ('adjusted Rand index', '-' if m.ari is None else f'{m.ari:.4f}')]
+    if m.ceilings:
+        c = m.ceilings
+        rows += [('recall / IoU % if merged by the ground truth',
+                  f'{c["merge_recall"]:.2f} / {c["merge_iou"]:.2f}'),
+                 ('recall / IoU % if merged and the unlabelled floor filled',
+                  f'{c["fill_recall"]:.2f} / {c["fill_iou"]:.2f}')]
     return '\n'.join(f'{k}: {v}' for k, v in rows)
 
 
@@ -180,7 +187,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
         if min_cells is None:
             min_cells = int(round(0.25 / (cell * cell)))
         metrics = evaluate_points(points, labels, gt, origin, cell, gt_labels=gt_labels,
-                                  min_region_cells=min_cells)
+                                  min_region_cells=min_cells, with_ceilings=True)
     except (EvaluationInputError, PointCloudFormatError, ValueError, OSError) as exc:
         return _error(exc)
     print(format_metrics(metrics))

@@ -51,6 +51,9 @@ class FloorMetrics:
         Adjusted Rand index over points (see :func:`adjusted_rand_index`), if computed.
     best_iou : list of float
         Best IoU per ground-truth room, in ground-truth id order.
+    ceilings : dict
+        If computed (:func:`ceilings`): recall micro and IoU mean gt [%] with the segments
+        merged as the ground truth would merge them, and with the unlabelled floor filled too.
     """
 
     n_gt_rooms: int
@@ -64,6 +67,7 @@ class FloorMetrics:
     iou_mean_gt: float
     ari: float | None = None
     best_iou: list[float] = field(default_factory=list)
+    ceilings: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         """Plain JSON-friendly dict."""
@@ -194,6 +198,32 @@ def fill_unlabelled_by_ground_truth(gt: np.ndarray, pred: np.ndarray) -> np.ndar
     return out
 
 
+def ceilings(gt: np.ndarray, pred: np.ndarray, min_region_cells: int = 100) -> dict:
+    """Recall micro and IoU mean gt [%] that perfect merging, and merging and filling, reach.
+
+    Parameters
+    ----------
+    gt, pred : (nx, ny) int
+        As for :func:`floor_metrics`.
+    min_region_cells : int
+        As for :func:`floor_metrics`.
+
+    Returns
+    -------
+    dict
+        ``merge_recall``, ``merge_iou``: :func:`floor_metrics` of
+        :func:`merge_segments_by_ground_truth`; ``fill_recall``, ``fill_iou``: the same after
+        :func:`fill_unlabelled_by_ground_truth` of that merge. Rounded to 0.01.
+    """
+    joined = merge_segments_by_ground_truth(gt, pred)
+    merged = floor_metrics(gt, joined, min_region_cells)
+    filled = floor_metrics(gt, fill_unlabelled_by_ground_truth(gt, joined), min_region_cells)
+    return {'merge_recall': round(merged.recall_micro, 2),
+            'merge_iou': round(merged.iou_mean_gt, 2),
+            'fill_recall': round(filled.recall_micro, 2),
+            'fill_iou': round(filled.iou_mean_gt, 2)}
+
+
 def _same_shape(gt, pred) -> tuple[np.ndarray, np.ndarray]:
     gt, pred = np.asarray(gt), np.asarray(pred)
     if gt.shape != pred.shape:
@@ -309,7 +339,8 @@ def rasterize_labels(xy: np.ndarray, labels: np.ndarray, origin: np.ndarray, cel
 def evaluate_points(points: np.ndarray, pred_labels: np.ndarray, gt_raster: np.ndarray,
                     origin: np.ndarray, cell: float, gt_labels: np.ndarray | None = None,
                     min_region_cells: int = 100, domain: np.ndarray | None = None,
-                    vote_cell: float | None = 0.1, fill_radius: float = 0.5) -> FloorMetrics:
+                    vote_cell: float | None = 0.1, fill_radius: float = 0.5,
+                    with_ceilings: bool = False) -> FloorMetrics:
     """All metrics of a per-point prediction against a ground-truth floor raster.
 
     Parameters
@@ -329,6 +360,9 @@ def evaluate_points(points: np.ndarray, pred_labels: np.ndarray, gt_raster: np.n
         See :func:`floor_metrics`.
     vote_cell, fill_radius
         See :func:`rasterize_labels`.
+    with_ceilings : bool
+        Also fill ``FloorMetrics.ceilings`` (:func:`ceilings`; over the ground-truth rooms,
+        whatever ``domain``).
     """
     points = np.asarray(points, dtype=np.float64)
     pred_labels = np.asarray(pred_labels)
@@ -339,4 +373,6 @@ def evaluate_points(points: np.ndarray, pred_labels: np.ndarray, gt_raster: np.n
     metrics = floor_metrics(gt_raster, pred, min_region_cells=min_region_cells, domain=domain)
     if gt_labels is not None:
         metrics.ari = adjusted_rand_index(gt_labels, pred_labels)
+    if with_ceilings:
+        metrics.ceilings = ceilings(gt_raster, pred, min_region_cells)
     return metrics
