@@ -17,8 +17,9 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-import statistics
 import sys
+
+from phase import spread
 
 COLUMNS = (('recall_micro', 'recall'), ('iou_mean_gt', 'IoU'),
            ('merge_recall', 'recall merged'), ('merge_iou', 'IoU merged'),
@@ -53,8 +54,8 @@ def main(folder: str = 'docs/benchmark', *subfolders: str) -> int:
         for d, values in zip(group, rows):
             print(_row(suite, str(d.get('scan_seed', 0)), values))
         if len(rows) > 1:
-            for label, fn in (('mean', statistics.fmean), ('min', min), ('max', max)):
-                print(_row(suite, f'**{label}** of {len(rows)}', [fn(c) for c in zip(*rows)]))
+            for label, values in spread(rows):
+                print(_row(suite, label, values))
     return 0
 
 

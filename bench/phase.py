@@ -23,6 +23,15 @@ METRICS = (('room_errors', 'room errors'), ('room_error_rate_pooled', 'room erro
            ('iou_mean_gt', 'IoU mean gt'))
 
 
+def spread(rows: list[list[float]]) -> list[tuple[str, list[float]]]:
+    """The mean, the minimum and the maximum of each column, as (table label, figures).
+
+    ``rows`` holds one list of figures per run.
+    """
+    return [(f'**{label}** of {len(rows)}', [fn(col) for col in zip(*rows)])
+            for label, fn in (('mean', statistics.fmean), ('min', min), ('max', max))]
+
+
 def _shift_of(data: dict) -> str:
     return ', '.join(f'{v:g}' for v in data.get('shift', (0.0, 0.0, 0.0)))
 
@@ -53,9 +62,9 @@ def main(folder: str = 'docs/benchmark') -> int:
         for phase, group in by_phase.items():
             if len(group) < 2:
                 continue
-            for label, fn in (('mean', statistics.fmean), ('min', min), ('max', max)):
-                print(_row(suite, phase, f'**{label}** of {len(group)}',
-                           [fn([d['summary'][key] for d in group]) for key, _ in METRICS]))
+            rows = [[d['summary'][key] for key, _ in METRICS] for d in group]
+            for label, values in spread(rows):
+                print(_row(suite, phase, label, values))
     return 0
 
 

@@ -16,10 +16,9 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-import statistics
 import sys
 
-from phase import METRICS
+from phase import METRICS, spread
 
 DEFAULT_DENSITY = 'default'
 """Density column of runs without ``--map-density`` (1200 per m2 on the maps)."""
@@ -58,9 +57,8 @@ def main(folder: str = 'docs/benchmark', *subfolders: str) -> int:
                 print(_row(suite, density, str(d.get('scan_seed', 0)), values))
             if len(rows) < 2:
                 continue
-            for label, fn in (('mean', statistics.fmean), ('min', min), ('max', max)):
-                print(_row(suite, density, f'**{label}** of {len(rows)}',
-                           [fn(col) for col in zip(*rows)]))
+            for label, values in spread(rows):
+                print(_row(suite, density, label, values))
     return 0
 
 

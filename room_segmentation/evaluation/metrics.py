@@ -159,10 +159,8 @@ def merge_segments_by_ground_truth(gt: np.ndarray, pred: np.ndarray) -> np.ndarr
         return out
     offset = int(pred.max()) + 1
     pairs, counts = np.unique(np.stack([pred[both], gt[both]]), axis=1, return_counts=True)
-    order = np.lexsort((-counts, pairs[0]))             # per segment, largest overlap first
-    first = np.ones(len(order), dtype=bool)
-    first[1:] = pairs[0, order[1:]] != pairs[0, order[:-1]]
-    seg_ids, room_of = pairs[0, order[first]], pairs[1, order[first]]
+    best = _largest_per_group(pairs[0], counts)        # per segment, its largest overlap
+    seg_ids, room_of = pairs[0, best], pairs[1, best]
     idx = np.searchsorted(seg_ids, pred)
     hit = (pred >= 0) & (seg_ids[np.minimum(idx, len(seg_ids) - 1)] == pred)
     out[hit] = offset + room_of[idx[hit]]
@@ -222,6 +220,17 @@ def ceilings(gt: np.ndarray, pred: np.ndarray, min_region_cells: int = 100) -> d
             'merge_iou': round(merged.iou_mean_gt, 2),
             'fill_recall': round(filled.recall_micro, 2),
             'fill_iou': round(filled.iou_mean_gt, 2)}
+
+
+def _largest_per_group(group: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """Index of the largest count of every group : (G,) int, in increasing group order.
+
+    ``group`` and ``counts`` are (M,) arrays; of equal counts in a group the earliest wins.
+    """
+    order = np.lexsort((-counts, group))
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = group[order[1:]] != group[order[:-1]]
+    return order[first]
 
 
 def _same_shape(gt, pred) -> tuple[np.ndarray, np.ndarray]:
@@ -320,10 +329,7 @@ def rasterize_labels(xy: np.ndarray, labels: np.ndarray, origin: np.ndarray, cel
         combo = flat * len(key_ids) + key_inv
         uniq, counts = np.unique(combo, return_counts=True)
         cell_of = uniq // len(key_ids)
-        order = np.lexsort((-counts, cell_of))          # per cell, largest count first
-        first = np.ones(len(order), dtype=bool)
-        first[1:] = cell_of[order][1:] != cell_of[order][:-1]
-        winners = order[first]
+        winners = _largest_per_group(cell_of, counts)
         votes.ravel()[cell_of[winners]] = key_ids[uniq[winners] % len(key_ids)]
         has.ravel()[cell_of[winners]] = True
     if fill_radius > 0 and has.any() and not has.all():
