@@ -10,6 +10,8 @@ from room_segmentation.evaluation.metrics import (
     floor_metrics,
     merge_segments_by_ground_truth,
     rasterize_labels,
+    room_areas,
+    sample_cell_map,
 )
 
 
@@ -184,3 +186,30 @@ def test_merge_ceiling_matches_a_brute_force_relabelling():
         assert np.all(got[pred < 0] == -1)
     with pytest.raises(ValueError, match='differ in shape'):
         merge_segments_by_ground_truth(np.zeros((3, 3)), np.zeros((3, 4)))
+
+
+def test_sample_cell_map_matches_a_point_by_point_lookup():
+    rng = np.random.default_rng(11)
+    cell_map = rng.integers(-1, 5, size=(7, 5))
+    map_origin, map_cell = np.array([-0.3, 0.2]), 0.18
+    origin, cell, shape = np.array([-0.5, 0.0]), 0.05, (40, 30)
+    got = sample_cell_map(cell_map, map_origin, map_cell, shape, origin, cell)
+    for i in range(shape[0]):
+        for j in range(shape[1]):
+            x, y = origin + (np.array([i, j]) + 0.5) * cell
+            mi, mj = int(np.floor((x - map_origin[0]) / map_cell)), \
+                int(np.floor((y - map_origin[1]) / map_cell))
+            inside = 0 <= mi < cell_map.shape[0] and 0 <= mj < cell_map.shape[1]
+            assert got[i, j] == (cell_map[mi, mj] if inside else -1)
+
+
+def test_room_areas_of_the_rooms_found():
+    gt = _two_rooms()                                  # 400 cells each, 0.1 m cells: 4 m2
+    pred = np.full_like(gt, -1)
+    pred[2:20] = 5                                     # room 0: 360 of 400 cells, IoU 0.9
+    pred[20:28] = 6                                    # room 1: 160 of 400, IoU 0.4: missed
+    true, found = room_areas(gt, pred, 0.1, {5: 3.9, 6: 1.6})
+    np.testing.assert_allclose(true, [4.0])
+    np.testing.assert_allclose(found, [3.9])           # the reported area, not the overlap
+    true, found = room_areas(gt, np.full_like(gt, -1), 0.1, {})
+    assert len(true) == len(found) == 0

@@ -37,6 +37,8 @@ from .metrics import (
     evaluate_points,
     floor_metrics,
     rasterize_labels,
+    room_areas,
+    sample_cell_map,
 )
 from .suites import Case
 
@@ -96,23 +98,28 @@ def diagnose(seg, gt: np.ndarray, origin: np.ndarray, cell: float, pred: np.ndar
         predicted room (§3.3-3.4); merged: ground-truth rooms whose largest segment is also the
         largest of another room; split: rooms covered >= 20 % each by two or more segments;
         merge_recall, merge_iou: recall micro and IoU mean gt [%] with the segments merged by
-        the ground truth; fill_recall, fill_iou: the same with the unlabelled floor filled too.
+        the ground truth; fill_recall, fill_iou: the same with the unlabelled floor filled too;
+        map_errors, map_recall, map_iou: room errors, recall micro and IoU mean gt of the 2D
+        room map itself (``seg.room_map``, what the node's room-id service and room map
+        answer), read at the ground-truth cells; area_ratio, area_error_pct: median over the
+        rooms the room map finds (:func:`.metrics.room_areas`) of reported area / true area,
+        and of its distance from 1 [%] (None when it finds none).
     """
     from scipy import ndimage
 
-    nx, ny = gt.shape
-    ii, jj = np.meshgrid(np.arange(nx), np.arange(ny), indexing='ij')
-    xy = origin + (np.column_stack([ii.ravel(), jj.ravel()]) + 0.5) * cell
-    vij = seg.grid.cell_of_xy(xy)
-    vx, vy = seg.room_map.shape
-    ok = (vij[:, 0] >= 0) & (vij[:, 0] < vx) & (vij[:, 1] >= 0) & (vij[:, 1] < vy)
+    def on_gt(cell_map):
+        return sample_cell_map(cell_map, seg.grid.origin[:2], seg.grid.voxel_size, gt.shape,
+                               origin, cell)
+
     interior2d = seg.interior_mask.any(axis=2)
     near_interior = ndimage.binary_dilation(interior2d, structure=np.ones((3, 3), bool))
-    inter = np.zeros(len(xy), dtype=bool)
-    covered = np.zeros(len(xy), dtype=bool)
-    inter[ok] = interior2d[vij[ok, 0], vij[ok, 1]]
-    covered[ok] = near_interior[vij[ok, 0], vij[ok, 1]]
-    inter, covered = inter.reshape(gt.shape), covered.reshape(gt.shape)
+    inter = on_gt(interior2d.astype(np.int32)) > 0
+    covered = on_gt(near_interior.astype(np.int32)) > 0
+    room_map = on_gt(seg.room_map)
+    on_map = floor_metrics(gt, room_map)
+    true_m2, found_m2 = room_areas(gt, room_map, cell,
+                                   {r.room_id: r.area_m2 for r in seg.rooms})
+    ratio = found_m2 / true_m2 if len(true_m2) else np.zeros(0)
     in_gt = gt >= 0
     near_gt = ndimage.binary_dilation(in_gt, iterations=max(1, int(round(0.5 / cell))))
     split = 0
@@ -133,6 +140,12 @@ def diagnose(seg, gt: np.ndarray, origin: np.ndarray, cell: float, pred: np.ndar
         'merged': merged,
         'split': split,
         **ceilings(gt, pred),
+        'map_errors': on_map.room_errors,
+        'map_recall': round(on_map.recall_micro, 2),
+        'map_iou': round(on_map.iou_mean_gt, 2),
+        'area_ratio': round(float(np.median(ratio)), 3) if len(ratio) else None,
+        'area_error_pct': (round(100.0 * float(np.median(np.abs(ratio - 1.0))), 1)
+                           if len(ratio) else None),
     }
 
 
@@ -232,7 +245,9 @@ def _report(result: dict, progress: Callable[[str], None] | None) -> None:
 # ------------------------------------------------------------------------------------------
 _MEAN_KEYS = ('precision_micro', 'precision_macro', 'recall_micro', 'recall_macro',
               'iou_mean_gt', 'room_error_rate', 'ari')
-_CEILING_KEYS = ('merge_recall', 'merge_iou', 'fill_recall', 'fill_iou')
+_DIAGNOSIS_MEAN_KEYS = ('merge_recall', 'merge_iou', 'fill_recall', 'fill_iou', 'map_recall',
+                        'map_iou', 'area_ratio', 'area_error_pct')
+"""Diagnosis values whose mean over the maps the summary gives."""
 
 
 def summarize(results: list[dict]) -> dict:
@@ -244,10 +259,13 @@ def summarize(results: list[dict]) -> dict:
     for key in _MEAN_KEYS:
         vals = [r['metrics'][key] for r in scored if r['metrics'][key] is not None]
         out[key] = float(np.mean(vals)) if vals else None   # unrounded: bars compare it
-    for key in _CEILING_KEYS:
-        vals = [r['diagnosis'][key] for r in scored if key in (r.get('diagnosis') or {})]
-        if len(vals) == len(scored):
-            out[key] = round(float(np.mean(vals)), 2)
+    for key in _DIAGNOSIS_MEAN_KEYS:
+        vals = [(r.get('diagnosis') or {}).get(key) for r in scored]
+        vals = [v for v in vals if v is not None]
+        if vals:
+            out[key] = round(float(np.mean(vals)), 2 if key != 'area_ratio' else 3)
+    if all('map_errors' in (r.get('diagnosis') or {}) for r in scored):
+        out['map_errors'] = sum(r['diagnosis']['map_errors'] for r in scored)
     gt_rooms = sum(r['metrics']['n_gt_rooms'] for r in scored)
     errors = sum(r['metrics']['room_errors'] for r in scored)
     out['n_gt_rooms'] = gt_rooms
@@ -331,20 +349,27 @@ def markdown_report(suite: str, results: list[dict], summary: dict, command: str
               'R / IoU merged = recall micro / IoU mean gt with the segments joined as the '
               'ground truth would join them (perfect merging after §3.3); + filled = also with '
               'the unlabelled ground-truth floor given the segment of its room. What these miss '
-              'lies in segments that cross a ground-truth boundary.',
+              'lies in segments that cross a ground-truth boundary. Room map = the 2D room map '
+              'itself (what the room-id service answers), not the point labels: room errors, '
+              'R / IoU; area found / true = median over its rooms found of reported area '
+              '(Room.area_m2) / true area, with the median distance from 1 in %.',
               '', '| map | interior % | leak % | labelled % | merged | split | R / IoU merged | '
-              'R / IoU merged + filled | note |', '|' + '---|' * 9]
+              'R / IoU merged + filled | room map errors, R / IoU | area found / true, error % '
+              '| note |', '|' + '---|' * 11]
     for r in results:
         d = r['diagnosis']
         if not d:
-            lines.append(f'| {r["name"]} | - | - | - | - | - | - | - | {r["error"] or ""} |')
+            lines.append(f'| {r["name"]} | - | - | - | - | - | - | - | - | - | '
+                         f'{r["error"] or ""} |')
             continue
         lines.append(f'| {r["name"]} | {d["interior_pct"]} | {d["leak_pct"]} | '
                      f'{d["labelled_pct"]} | {d["merged"]} | {d["split"]} | '
-                     f'{_pair(d, "merge")} | {_pair(d, "fill")} | {_diagnosis_note(d)} |')
-    if any(k in summary for k in _CEILING_KEYS):
+                     f'{_pair(d, "merge")} | {_pair(d, "fill")} | {_room_map(d, "map_errors")} | '
+                     f'{_area(d)} | {_diagnosis_note(d)} |')
+    if any(k in summary for k in _DIAGNOSIS_MEAN_KEYS):
         lines.append(f'| **mean** | | | | | | {_pair(summary, "merge")} | '
-                     f'{_pair(summary, "fill")} | |')
+                     f'{_pair(summary, "fill")} | {_room_map(summary, "map_errors")} | '
+                     f'{_area(summary)} | |')
     lines += ['', '## Parameters', '', '```json', json.dumps(params, indent=1, sort_keys=True),
               '```', '']
     return '\n'.join(lines)
@@ -353,6 +378,16 @@ def markdown_report(suite: str, results: list[dict], summary: dict, command: str
 def _pair(d: dict, kind: str) -> str:
     """'recall / IoU' of a ceiling ('merge' or 'fill'), '-' when not recorded."""
     return f'{_fmt(d.get(kind + "_recall"))} / {_fmt(d.get(kind + "_iou"))}'
+
+
+def _room_map(d: dict, errors_key: str) -> str:
+    """'errors, recall / IoU' of the room map, '-' for what was not recorded."""
+    return f'{_fmt(d.get(errors_key))}, {_pair(d, "map")}'
+
+
+def _area(d: dict) -> str:
+    """'ratio, error %' of the reported room areas, '-' when not recorded."""
+    return f'{_fmt(d.get("area_ratio"), 3)}, {_fmt(d.get("area_error_pct"))}'
 
 
 def _diagnosis_note(d: dict) -> str:

@@ -222,6 +222,86 @@ def ceilings(gt: np.ndarray, pred: np.ndarray, min_region_cells: int = 100) -> d
             'fill_iou': round(filled.iou_mean_gt, 2)}
 
 
+def sample_cell_map(cell_map: np.ndarray, map_origin: np.ndarray, map_cell: float,
+                    shape: tuple[int, int], origin: np.ndarray, cell: float) -> np.ndarray:
+    """A 2D label map read at the centres of the cells of another raster.
+
+    Parameters
+    ----------
+    cell_map : (mx, my) int
+        Label per map cell, -1 = none (e.g. ``Segmentation.room_map``).
+    map_origin : (2,) float [m]
+        Corner of map cell (0, 0); map cell (i, j) covers x in [map_origin[0] + i*map_cell, ...).
+    map_cell : float [m]
+        Map cell size (e.g. the voxel size).
+    shape : (nx, ny)
+        Shape of the target raster.
+    origin : (2,) float [m], cell : float [m]
+        Corner and cell size of the target raster (e.g. the ground truth's).
+
+    Returns
+    -------
+    (nx, ny) int32
+        The map's label under each target cell centre, -1 off the map.
+    """
+    cell_map = np.asarray(cell_map)
+    ii, jj = np.meshgrid(np.arange(shape[0]), np.arange(shape[1]), indexing='ij')
+    x = np.asarray(origin, dtype=np.float64)[0] + (ii + 0.5) * cell
+    y = np.asarray(origin, dtype=np.float64)[1] + (jj + 0.5) * cell
+    mi = np.floor((x - map_origin[0]) / map_cell).astype(np.int64)
+    mj = np.floor((y - map_origin[1]) / map_cell).astype(np.int64)
+    on = (mi >= 0) & (mi < cell_map.shape[0]) & (mj >= 0) & (mj < cell_map.shape[1])
+    out = np.full(shape, -1, dtype=np.int32)
+    out[on] = cell_map[mi[on], mj[on]]
+    return out
+
+
+def room_areas(gt: np.ndarray, pred: np.ndarray, cell: float, found_m2: dict,
+               min_region_cells: int = 100) -> tuple[np.ndarray, np.ndarray]:
+    """True and reported floor area [m2] of the ground-truth rooms found (IoU > 0.5).
+
+    A room counts when some segment has IoU > ``IOU_CORRECT`` with it (as for the room error
+    of :func:`floor_metrics`, over the same domain and after the same dropping of small
+    regions); its reported area is that segment's entry in ``found_m2``, the area the
+    segmentation gives for it (``Room.area_m2``: all its map cells, wherever they lie).
+
+    Parameters
+    ----------
+    gt, pred : (nx, ny) int
+        As for :func:`floor_metrics`.
+    cell : float [m]
+        Cell size of ``gt``.
+    found_m2 : dict int -> float [m2]
+        Reported area per segment id of ``pred``.
+    min_region_cells : int
+        As for :func:`floor_metrics`.
+
+    Returns
+    -------
+    true, found : (K,) float ndarray [m2]
+        One entry per room found, in increasing ground-truth id.
+    """
+    gt, pred = _same_shape(gt, pred)
+    mask = gt >= 0
+    g = _drop_small(np.where(mask, gt, -1).ravel(), min_region_cells)
+    p = _drop_small(np.where(mask, pred, -1).ravel(), min_region_cells)
+    true, found = [], []
+    both = (g >= 0) & (p >= 0)
+    if not both.any():
+        return np.zeros(0), np.zeros(0)
+    pairs, overlap = np.unique(np.stack([g[both], p[both]]), axis=1, return_counts=True)
+    g_ids, g_size = np.unique(g[g >= 0], return_counts=True)
+    p_ids, p_size = np.unique(p[p >= 0], return_counts=True)
+    union = (g_size[np.searchsorted(g_ids, pairs[0])] + p_size[np.searchsorted(p_ids, pairs[1])]
+             - overlap)
+    iou = overlap / union
+    for k in _largest_per_group(pairs[0], iou):
+        if iou[k] > IOU_CORRECT and int(pairs[1, k]) in found_m2:
+            true.append(g_size[np.searchsorted(g_ids, pairs[0, k])] * cell ** 2)
+            found.append(float(found_m2[int(pairs[1, k])]))
+    return np.asarray(true, dtype=np.float64), np.asarray(found, dtype=np.float64)
+
+
 def _largest_per_group(group: np.ndarray, counts: np.ndarray) -> np.ndarray:
     """Index of the largest count of every group : (G,) int, in increasing group order.
 
