@@ -11,6 +11,7 @@ room_segmentation_node:
     min_interval_s: 5.0  # Least time between two segmentations of a growing map [s]
     publish_markers: true  # Publish rooms/markers (room ids and outlines for RViz)
     up_axis: 'z'  # Which input axis points up: 'z' or 'y'
+    query_tolerance: 0.3  # rooms/get_room_id: a point in no room takes the nearest room within this distance [m]
     # --- algorithm ---
     voxel_size: 0.18  # Voxel edge length [m] (§3.1: "a side length of 18cm").
     grid_phase: 'walls'  # Where the x/y voxel boundaries lie: 'walls' = at the offset that packs the walls into the fewest columns (the same voxels however the cloud is translated); 'origin' = at multiples of voxel_size in the cloud's coordinates.

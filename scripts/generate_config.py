@@ -15,6 +15,8 @@ NODE_KEYS = [
     ('min_interval_s', '5.0', 'Least time between two segmentations of a growing map [s]'),
     ('publish_markers', 'true', 'Publish rooms/markers (room ids and outlines for RViz)'),
     ('up_axis', "'z'", "Which input axis points up: 'z' or 'y'"),
+    ('query_tolerance', '0.3',
+     'rooms/get_room_id: a point in no room takes the nearest room within this distance [m]'),
 ]
 
 

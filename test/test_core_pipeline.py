@@ -139,6 +139,27 @@ def test_two_rooms_are_found_and_points_follow_them(two_rooms):
     assert seg.room_at(np.array([[-5.0, 0.0]]))[0] == -1
 
 
+def test_room_map_within_matches_a_brute_force_nearest_room(two_rooms):
+    _, _, seg = two_rooms
+    s = seg.grid.voxel_size
+    rooms = np.argwhere(seg.room_map >= 0)
+    for reach in (0.0, s, 2.5 * s):
+        got = seg.room_map_within(reach)
+        np.testing.assert_array_equal(got[seg.room_map >= 0], seg.room_map[seg.room_map >= 0])
+        for i, j in np.argwhere(seg.room_map < 0):
+            d = np.hypot(*(rooms - [i, j]).T) * s
+            if d.min() > reach + 1e-9:
+                assert got[i, j] == -1
+            else:                                   # the room of a nearest room cell
+                nearest = rooms[np.isclose(d, d.min())]
+                assert got[i, j] in set(seg.room_map[nearest[:, 0], nearest[:, 1]].tolist())
+    # a query on a cell next to a room, with and without the tolerance
+    i, j = np.argwhere((seg.room_map_within(s) >= 0) & (seg.room_map < 0))[0]
+    xy = seg.grid.cell_centres_xy(np.array([[i, j]]))
+    assert seg.room_at(xy)[0] == -1
+    assert seg.room_at(xy, max_distance=s)[0] == seg.room_map_within(s)[i, j] >= 0
+
+
 def test_non_finite_points_get_minus_one_and_change_nothing_else(two_rooms):
     points, _, seg = two_rooms
     rng = np.random.default_rng(3)

@@ -128,7 +128,7 @@ def test_benchmark_writes_tables_and_pictures(tmp_path):
     # the 2D room map scored on its own, and the room areas it reports
     assert 0.0 < d['map_recall'] <= 100.0 and 0 <= d['map_errors'] <= m['n_gt_rooms']
     assert 0.8 < d['area_ratio'] < 1.2 and d['area_error_pct'] < 20.0
-    assert 'room map errors, R / IoU' in text
+    assert 'room map errors, R / IoU' in text and d['query_recall'] >= d['map_recall']
     assert result['seconds'] > 0 and result['peak_rss_bytes'] > 0
     png = tmp_path / 'img' / 'synthetic' / 'synthetic_04.png'
     with Image.open(png) as im:

@@ -18,6 +18,7 @@ import warnings
 
 import numpy as np
 import pytest
+from scipy import ndimage
 
 pytestmark = pytest.mark.ros
 
@@ -297,6 +298,28 @@ def test_get_room_id(session, building):
     assert "'odom'" in other.message and f"'{FRAME}'" in other.message
     same = probe.room_at(x, y, frame='')
     assert same.room_id == int(seg.room_at(np.array([[x, y]]))[0])
+
+
+def test_get_room_id_next_to_a_room(session, building):
+    """A point just off the room map (against a wall) gets the room beside it."""
+    _, seg = building
+    probe = session['probe']
+    s = seg.grid.voxel_size
+    rooms = seg.room_map >= 0
+    ring = np.argwhere(~rooms & ndimage.binary_dilation(rooms, np.ones((3, 3), bool)))
+    x, y = seg.grid.cell_centres_xy(ring[len(ring) // 2][None])[0]
+    beside = int(seg.room_map_within(1.5 * s)[tuple(ring[len(ring) // 2])])
+    answer = probe.room_at(x, y)
+    assert answer.found and answer.room_id == beside, answer.message
+    refused = probe.set_parameter('query_tolerance', -0.1)
+    assert not refused.successful and 'query_tolerance' in refused.reason
+    assert probe.set_parameter('query_tolerance', 0.0).successful
+    try:
+        answer = probe.room_at(x, y)
+        assert not answer.found and 'query_tolerance = 0 m' in answer.message
+    finally:
+        assert probe.set_parameter('query_tolerance', 0.3).successful
+    assert probe.room_at(x, y).room_id == beside
 
 
 def test_get_room_map_service(session, building):

@@ -8,6 +8,9 @@ import numpy as np
 
 from .params import SegmentationParams
 
+QUERY_TOLERANCE = 0.3
+"""Default reach [m] of a room query off the room map (the node's ``query_tolerance``)."""
+
 
 class SegmentationError(ValueError):
     """The input cannot be segmented (empty, too few points, no interior, no room found).
@@ -142,13 +145,38 @@ class Segmentation:
     def n_rooms(self) -> int:
         return len(self.rooms)
 
-    def room_at(self, xy: np.ndarray) -> np.ndarray:
-        """Room id of each query point ``xy`` : (M, 2) [m] (-1 outside the map or any room)."""
-        ij = self.grid.cell_of_xy(np.atleast_2d(xy))
-        nx, ny = self.room_map.shape
-        inside = (ij[:, 0] >= 0) & (ij[:, 0] < nx) & (ij[:, 1] >= 0) & (ij[:, 1] < ny)
-        out = np.full(len(ij), -1, dtype=np.int32)
-        out[inside] = self.room_map[ij[inside, 0], ij[inside, 1]]
+    def room_at(self, xy: np.ndarray, max_distance: float = 0.0) -> np.ndarray:
+        """Room id of each query point ``xy`` : (M, 2) [m] (-1 outside the map or any room).
+
+        With ``max_distance`` [m] > 0, a point whose cell is in no room takes the room of the
+        nearest room cell within that distance (:meth:`room_map_within`).
+        """
+        cell_map = self.room_map if max_distance <= 0 else self.room_map_within(max_distance)
+        return map_value_at(cell_map, self.grid, xy)
+
+    def room_map_within(self, max_distance: float) -> np.ndarray:
+        """``room_map`` with every cell within ``max_distance`` [m] of a room given its room.
+
+        Distances are between cell centres; a cell takes the room of the nearest room cell.
+        The room map holds the interior of §3.1 and the roofed floor next to it, which stop a
+        voxel short of the walls (the voxels holding the wall are busy) and of furniture up to
+        the ceiling; the floor there belongs to the room all the same, so a query just off
+        the map's rooms (a robot against a wall) is best answered by the room beside it.
+        ``Room.area_m2`` stays that of ``room_map``.
+
+        Returns
+        -------
+        (nx, ny) int32 ndarray
+        """
+        from scipy import ndimage
+
+        rooms = self.room_map >= 0
+        if max_distance <= 0 or rooms.all() or not rooms.any():
+            return self.room_map.copy()
+        dist, (ni, nj) = ndimage.distance_transform_edt(~rooms, return_indices=True)
+        near = ~rooms & (dist * self.grid.voxel_size <= max_distance + 1e-9)
+        out = self.room_map.copy()
+        out[near] = self.room_map[ni[near], nj[near]]
         return out
 
     def room_by_id(self, room_id: int) -> Room | None:
@@ -156,3 +184,13 @@ class Segmentation:
             if room.room_id == room_id:
                 return room
         return None
+
+
+def map_value_at(cell_map: np.ndarray, grid: VoxelGrid, xy: np.ndarray) -> np.ndarray:
+    """Value of a 2D map on ``grid``'s x/y cells at points ``xy`` : (M, 2) [m]; -1 off the map."""
+    ij = grid.cell_of_xy(np.atleast_2d(xy))
+    nx, ny = cell_map.shape
+    inside = (ij[:, 0] >= 0) & (ij[:, 0] < nx) & (ij[:, 1] >= 0) & (ij[:, 1] < ny)
+    out = np.full(len(ij), -1, dtype=np.int32)
+    out[inside] = cell_map[ij[inside, 0], ij[inside, 1]]
+    return out

@@ -30,6 +30,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..core.result import QUERY_TOLERANCE
 from .metrics import (
     FloorMetrics,
     adjusted_rand_index,
@@ -101,7 +102,9 @@ def diagnose(seg, gt: np.ndarray, origin: np.ndarray, cell: float, pred: np.ndar
         the ground truth; fill_recall, fill_iou: the same with the unlabelled floor filled too;
         map_errors, map_recall, map_iou: room errors, recall micro and IoU mean gt of the 2D
         room map itself (``seg.room_map``, what the node's room-id service and room map
-        answer), read at the ground-truth cells; area_ratio, area_error_pct: median over the
+        answer with ``query_tolerance`` 0), read at the ground-truth cells; query_errors,
+        query_recall, query_iou: the same for the room-id answers with the default tolerance
+        (``seg.room_map_within(QUERY_TOLERANCE)``); area_ratio, area_error_pct: median over the
         rooms the room map finds (:func:`.metrics.room_areas`) of reported area / true area,
         and of its distance from 1 [%] (None when it finds none).
     """
@@ -117,6 +120,7 @@ def diagnose(seg, gt: np.ndarray, origin: np.ndarray, cell: float, pred: np.ndar
     covered = on_gt(near_interior.astype(np.int32)) > 0
     room_map = on_gt(seg.room_map)
     on_map = floor_metrics(gt, room_map)
+    on_query = floor_metrics(gt, on_gt(seg.room_map_within(QUERY_TOLERANCE)))
     true_m2, found_m2 = room_areas(gt, room_map, cell,
                                    {r.room_id: r.area_m2 for r in seg.rooms})
     ratio = found_m2 / true_m2 if len(true_m2) else np.zeros(0)
@@ -143,6 +147,9 @@ def diagnose(seg, gt: np.ndarray, origin: np.ndarray, cell: float, pred: np.ndar
         'map_errors': on_map.room_errors,
         'map_recall': round(on_map.recall_micro, 2),
         'map_iou': round(on_map.iou_mean_gt, 2),
+        'query_errors': on_query.room_errors,
+        'query_recall': round(on_query.recall_micro, 2),
+        'query_iou': round(on_query.iou_mean_gt, 2),
         'area_ratio': round(float(np.median(ratio)), 3) if len(ratio) else None,
         'area_error_pct': (round(100.0 * float(np.median(np.abs(ratio - 1.0))), 1)
                            if len(ratio) else None),
@@ -246,7 +253,7 @@ def _report(result: dict, progress: Callable[[str], None] | None) -> None:
 _MEAN_KEYS = ('precision_micro', 'precision_macro', 'recall_micro', 'recall_macro',
               'iou_mean_gt', 'room_error_rate', 'ari')
 _DIAGNOSIS_MEAN_KEYS = ('merge_recall', 'merge_iou', 'fill_recall', 'fill_iou', 'map_recall',
-                        'map_iou', 'area_ratio', 'area_error_pct')
+                        'map_iou', 'query_recall', 'query_iou', 'area_ratio', 'area_error_pct')
 """Diagnosis values whose mean over the maps the summary gives."""
 
 
@@ -264,8 +271,9 @@ def summarize(results: list[dict]) -> dict:
         vals = [v for v in vals if v is not None]
         if vals:
             out[key] = round(float(np.mean(vals)), 2 if key != 'area_ratio' else 3)
-    if all('map_errors' in (r.get('diagnosis') or {}) for r in scored):
-        out['map_errors'] = sum(r['diagnosis']['map_errors'] for r in scored)
+    for key in ('map_errors', 'query_errors'):
+        if all(key in (r.get('diagnosis') or {}) for r in scored):
+            out[key] = sum(r['diagnosis'][key] for r in scored)
     gt_rooms = sum(r['metrics']['n_gt_rooms'] for r in scored)
     errors = sum(r['metrics']['room_errors'] for r in scored)
     out['n_gt_rooms'] = gt_rooms
@@ -350,26 +358,27 @@ def markdown_report(suite: str, results: list[dict], summary: dict, command: str
               'ground truth would join them (perfect merging after §3.3); + filled = also with '
               'the unlabelled ground-truth floor given the segment of its room. What these miss '
               'lies in segments that cross a ground-truth boundary. Room map = the 2D room map '
-              'itself (what the room-id service answers), not the point labels: room errors, '
-              'R / IoU; area found / true = median over its rooms found of reported area '
-              '(Room.area_m2) / true area, with the median distance from 1 in %.',
+              'itself, not the point labels: room errors, R / IoU; room-id answers = the same for '
+              f'what rooms/get_room_id answers (query_tolerance {QUERY_TOLERANCE:g} m); area '
+              'found / true = median over its rooms found of reported area (Room.area_m2) / '
+              'true area, with the median distance from 1 in %.',
               '', '| map | interior % | leak % | labelled % | merged | split | R / IoU merged | '
-              'R / IoU merged + filled | room map errors, R / IoU | area found / true, error % '
-              '| note |', '|' + '---|' * 11]
+              'R / IoU merged + filled | room map errors, R / IoU | room-id answers errors, R / '
+              'IoU | area found / true, error % | note |', '|' + '---|' * 12]
     for r in results:
         d = r['diagnosis']
         if not d:
-            lines.append(f'| {r["name"]} | - | - | - | - | - | - | - | - | - | '
+            lines.append(f'| {r["name"]} | - | - | - | - | - | - | - | - | - | - | '
                          f'{r["error"] or ""} |')
             continue
         lines.append(f'| {r["name"]} | {d["interior_pct"]} | {d["leak_pct"]} | '
                      f'{d["labelled_pct"]} | {d["merged"]} | {d["split"]} | '
-                     f'{_pair(d, "merge")} | {_pair(d, "fill")} | {_room_map(d, "map_errors")} | '
-                     f'{_area(d)} | {_diagnosis_note(d)} |')
+                     f'{_pair(d, "merge")} | {_pair(d, "fill")} | {_room_map(d, "map")} | '
+                     f'{_room_map(d, "query")} | {_area(d)} | {_diagnosis_note(d)} |')
     if any(k in summary for k in _DIAGNOSIS_MEAN_KEYS):
         lines.append(f'| **mean** | | | | | | {_pair(summary, "merge")} | '
-                     f'{_pair(summary, "fill")} | {_room_map(summary, "map_errors")} | '
-                     f'{_area(summary)} | |')
+                     f'{_pair(summary, "fill")} | {_room_map(summary, "map")} | '
+                     f'{_room_map(summary, "query")} | {_area(summary)} | |')
     lines += ['', '## Parameters', '', '```json', json.dumps(params, indent=1, sort_keys=True),
               '```', '']
     return '\n'.join(lines)
@@ -380,9 +389,9 @@ def _pair(d: dict, kind: str) -> str:
     return f'{_fmt(d.get(kind + "_recall"))} / {_fmt(d.get(kind + "_iou"))}'
 
 
-def _room_map(d: dict, errors_key: str) -> str:
-    """'errors, recall / IoU' of the room map, '-' for what was not recorded."""
-    return f'{_fmt(d.get(errors_key))}, {_pair(d, "map")}'
+def _room_map(d: dict, kind: str) -> str:
+    """'errors, recall / IoU' of the room map ('map') or the answers ('query'), '-' if absent."""
+    return f'{_fmt(d.get(kind + "_errors"))}, {_pair(d, kind)}'
 
 
 def _area(d: dict) -> str:

@@ -12,7 +12,7 @@ already waiting: only the newest is kept.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import threading
 import time
 from typing import Any
@@ -21,6 +21,7 @@ import numpy as np
 from rclpy.node import Node
 
 from room_segmentation.core import Segmentation, SegmentationParams, segment_rooms
+from room_segmentation.core.result import map_value_at
 from room_segmentation.io.axes import to_z_up
 from room_segmentation.ros import conversions
 from room_segmentation.ros.msg_types import rclpy_types
@@ -39,6 +40,8 @@ class _Result:
     up_axis: str
     room_map: Any
     rooms: dict
+    query_maps: dict = field(default_factory=dict)
+    """query_tolerance [m] -> ``segmentation.room_map_within`` of it (rooms/get_room_id)."""
 
 
 class _LatestCloud:
@@ -269,9 +272,15 @@ class RoomSegmentationNode(Node):
         if not (0 <= ij[0] < nx and 0 <= ij[1] < ny):
             response.message = 'point is outside the segmented map'
             return response
-        room_id = int(seg.room_at(xyz[:, :2])[0])
+        tolerance = float(self._node_values['query_tolerance'])
+        query_map = result.query_maps.get(tolerance)
+        if query_map is None:                       # one map per tolerance, made on first use
+            query_map = seg.room_map_within(tolerance)
+            result.query_maps = {tolerance: query_map}
+        room_id = int(map_value_at(query_map, seg.grid, xyz[:, :2])[0])
         if room_id < 0:
-            response.message = 'point is inside the map but in no room'
+            response.message = ('point is inside the map but in no room (none within'
+                                f' query_tolerance = {tolerance:g} m)')
             return response
         response.found, response.room_id = True, room_id
         response.room = result.rooms.get(room_id, response.room)

@@ -16,6 +16,7 @@ from typing import Any
 
 from room_segmentation.core import SegmentationParams
 from room_segmentation.core.params import Boolean, Interval, Options
+from room_segmentation.core.result import QUERY_TOLERANCE
 
 INT64_MIN, INT64_MAX = -2**63, 2**63 - 1
 
@@ -49,6 +50,11 @@ NODE_PARAMETERS: dict[str, NodeParameter] = {
         True, Boolean(), 'Publish rooms/markers (room ids and outlines for RViz).'),
     'up_axis': NodeParameter(
         'z', Options(('z', 'y')), 'Axis of the input frame that points up.'),
+    'query_tolerance': NodeParameter(
+        QUERY_TOLERANCE, Interval(float, 0.0, 5.0),
+        'A rooms/get_room_id point whose room-map cell is in no room gets the room of the'
+        ' nearest room cell within this distance [m]: the room map stops about a voxel short'
+        ' of walls and of furniture up to the ceiling; 0 = the cell only.'),
 }
 """Node-only parameters (they are listed in ``core.params.NODE_ONLY_KEYS`` for the YAML loader)."""
 
