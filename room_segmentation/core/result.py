@@ -187,10 +187,13 @@ class Segmentation:
 
 
 def map_value_at(cell_map: np.ndarray, grid: VoxelGrid, xy: np.ndarray) -> np.ndarray:
-    """Value of a 2D map on ``grid``'s x/y cells at points ``xy`` : (M, 2) [m]; -1 off the map."""
+    """Value of a 2D map on ``grid``'s x/y cells at points ``xy`` : (M, 2) [m]; -1 off the map.
+
+    ``cell_map`` is (nx, ny) or (nx, ny, K) (K maps at once); the result is (M,) or (M, K).
+    """
     ij = grid.cell_of_xy(np.atleast_2d(xy))
-    nx, ny = cell_map.shape
+    nx, ny = cell_map.shape[:2]
     inside = (ij[:, 0] >= 0) & (ij[:, 0] < nx) & (ij[:, 1] >= 0) & (ij[:, 1] < ny)
-    out = np.full(len(ij), -1, dtype=np.int32)
+    out = np.full((len(ij),) + cell_map.shape[2:], -1, dtype=np.int32)
     out[inside] = cell_map[ij[inside, 0], ij[inside, 1]]
     return out

@@ -110,17 +110,15 @@ def diagnose(seg, gt: np.ndarray, origin: np.ndarray, cell: float, pred: np.ndar
     """
     from scipy import ndimage
 
-    def on_gt(cell_map):
-        return sample_cell_map(cell_map, seg.grid.origin[:2], seg.grid.voxel_size, gt.shape,
-                               origin, cell)
-
     interior2d = seg.interior_mask.any(axis=2)
     near_interior = ndimage.binary_dilation(interior2d, structure=np.ones((3, 3), bool))
-    inter = on_gt(interior2d.astype(np.int32)) > 0
-    covered = on_gt(near_interior.astype(np.int32)) > 0
-    room_map = on_gt(seg.room_map)
+    maps = np.stack([interior2d, near_interior, seg.room_map,
+                     seg.room_map_within(QUERY_TOLERANCE)], axis=2).astype(np.int32)
+    on_gt = sample_cell_map(maps, seg.grid.origin[:2], seg.grid.voxel_size, gt.shape, origin,
+                            cell)
+    inter, covered, room_map = on_gt[..., 0] > 0, on_gt[..., 1] > 0, on_gt[..., 2]
     on_map = floor_metrics(gt, room_map)
-    on_query = floor_metrics(gt, on_gt(seg.room_map_within(QUERY_TOLERANCE)))
+    on_query = floor_metrics(gt, on_gt[..., 3])
     true_m2, found_m2 = room_areas(gt, room_map, cell,
                                    {r.room_id: r.area_m2 for r in seg.rooms})
     ratio = found_m2 / true_m2 if len(true_m2) else np.zeros(0)

@@ -18,6 +18,8 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from ..core.result import VoxelGrid, map_value_at
+
 IOU_CORRECT = 0.5
 """A ground-truth room is correct iff some segment has IoU > IOU_CORRECT with it."""
 
@@ -95,24 +97,8 @@ def floor_metrics(gt: np.ndarray, pred: np.ndarray, min_region_cells: int = 100,
     FloorMetrics
         With an empty prediction: recall, precision and IoU are 0 and every room is an error.
     """
-    gt, pred = _same_shape(gt, pred)
-    mask = (gt >= 0) if domain is None else np.asarray(domain, dtype=bool)
-    g = np.where(mask, gt, -1).ravel()
-    p = np.where(mask, pred, -1).ravel()
-    g = _drop_small(g, min_region_cells)
-    p = _drop_small(p, min_region_cells)
-    g_ids, g_idx = np.unique(g[g >= 0], return_inverse=True)
-    p_ids, p_idx = np.unique(p[p >= 0], return_inverse=True)
-    n_g, n_p = len(g_ids), len(p_ids)
-    if n_g == 0:
-        raise ValueError('the ground truth holds no room larger than min_region_cells')
-    r_size = np.bincount(g_idx, minlength=n_g).astype(np.float64)
-    s_size = np.bincount(p_idx, minlength=n_p).astype(np.float64)
-    both = (g >= 0) & (p >= 0)
-    gi = np.searchsorted(g_ids, g[both])
-    pj = np.searchsorted(p_ids, p[both])
-    overlap = np.bincount(gi * max(n_p, 1) + pj, minlength=n_g * max(n_p, 1)).reshape(
-        n_g, max(n_p, 1)).astype(np.float64)[:, :n_p]
+    _, _, r_size, s_size, overlap = _overlaps(gt, pred, min_region_cells, domain)
+    n_g, n_p = len(r_size), len(s_size)
     if n_p == 0:
         zeros = [0.0] * n_g
         return FloorMetrics(n_g, 0, n_g, 100.0, 0.0, 0.0, 0.0, 0.0, 0.0, best_iou=zeros)
@@ -129,6 +115,38 @@ def floor_metrics(gt: np.ndarray, pred: np.ndarray, min_region_cells: int = 100,
         recall_macro=100.0 * float(overlap.max(axis=1).sum() / r_size.sum()),
         iou_mean_gt=100.0 * float(best_iou.mean()),
         best_iou=[round(float(v), 4) for v in best_iou])
+
+
+def _overlaps(gt: np.ndarray, pred: np.ndarray, min_region_cells: int,
+              domain: np.ndarray | None = None):
+    """Room and segment sizes and their overlaps over the domain, small regions dropped.
+
+    Returns
+    -------
+    g_ids : (G,) int, p_ids : (S,) int
+        Ground-truth room and segment ids kept, increasing.
+    r_size : (G,) float, s_size : (S,) float
+        ``|R_i|`` and ``|S_j|`` [cells].
+    overlap : (G, S) float
+        ``O_ij``.
+    """
+    gt, pred = _same_shape(gt, pred)
+    mask = (gt >= 0) if domain is None else np.asarray(domain, dtype=bool)
+    g = _drop_small(np.where(mask, gt, -1).ravel(), min_region_cells)
+    p = _drop_small(np.where(mask, pred, -1).ravel(), min_region_cells)
+    g_ids, g_idx = np.unique(g[g >= 0], return_inverse=True)
+    p_ids, p_idx = np.unique(p[p >= 0], return_inverse=True)
+    n_g, n_p = len(g_ids), len(p_ids)
+    if n_g == 0:
+        raise ValueError('the ground truth holds no room larger than min_region_cells')
+    r_size = np.bincount(g_idx, minlength=n_g).astype(np.float64)
+    s_size = np.bincount(p_idx, minlength=n_p).astype(np.float64)
+    both = (g >= 0) & (p >= 0)
+    gi = np.searchsorted(g_ids, g[both])
+    pj = np.searchsorted(p_ids, p[both])
+    overlap = np.bincount(gi * max(n_p, 1) + pj, minlength=n_g * max(n_p, 1)).reshape(
+        n_g, max(n_p, 1)).astype(np.float64)[:, :n_p]
+    return g_ids, p_ids, r_size, s_size, overlap
 
 
 def merge_segments_by_ground_truth(gt: np.ndarray, pred: np.ndarray) -> np.ndarray:
@@ -228,8 +246,8 @@ def sample_cell_map(cell_map: np.ndarray, map_origin: np.ndarray, map_cell: floa
 
     Parameters
     ----------
-    cell_map : (mx, my) int
-        Label per map cell, -1 = none (e.g. ``Segmentation.room_map``).
+    cell_map : (mx, my) or (mx, my, K) int
+        Label per map cell, -1 = none (e.g. ``Segmentation.room_map``); K maps at once.
     map_origin : (2,) float [m]
         Corner of map cell (0, 0); map cell (i, j) covers x in [map_origin[0] + i*map_cell, ...).
     map_cell : float [m]
@@ -241,19 +259,16 @@ def sample_cell_map(cell_map: np.ndarray, map_origin: np.ndarray, map_cell: floa
 
     Returns
     -------
-    (nx, ny) int32
+    (nx, ny) or (nx, ny, K) int32
         The map's label under each target cell centre, -1 off the map.
     """
     cell_map = np.asarray(cell_map)
+    grid = VoxelGrid(np.array([map_origin[0], map_origin[1], 0.0]), float(map_cell),
+                     (cell_map.shape[0], cell_map.shape[1], 1))
     ii, jj = np.meshgrid(np.arange(shape[0]), np.arange(shape[1]), indexing='ij')
-    x = np.asarray(origin, dtype=np.float64)[0] + (ii + 0.5) * cell
-    y = np.asarray(origin, dtype=np.float64)[1] + (jj + 0.5) * cell
-    mi = np.floor((x - map_origin[0]) / map_cell).astype(np.int64)
-    mj = np.floor((y - map_origin[1]) / map_cell).astype(np.int64)
-    on = (mi >= 0) & (mi < cell_map.shape[0]) & (mj >= 0) & (mj < cell_map.shape[1])
-    out = np.full(shape, -1, dtype=np.int32)
-    out[on] = cell_map[mi[on], mj[on]]
-    return out
+    xy = np.asarray(origin, dtype=np.float64) + (np.stack([ii.ravel(), jj.ravel()], axis=1)
+                                                 + 0.5) * cell
+    return map_value_at(cell_map, grid, xy).reshape(tuple(shape) + cell_map.shape[2:])
 
 
 def room_areas(gt: np.ndarray, pred: np.ndarray, cell: float, found_m2: dict,
@@ -281,25 +296,15 @@ def room_areas(gt: np.ndarray, pred: np.ndarray, cell: float, found_m2: dict,
     true, found : (K,) float ndarray [m2]
         One entry per room found, in increasing ground-truth id.
     """
-    gt, pred = _same_shape(gt, pred)
-    mask = gt >= 0
-    g = _drop_small(np.where(mask, gt, -1).ravel(), min_region_cells)
-    p = _drop_small(np.where(mask, pred, -1).ravel(), min_region_cells)
-    true, found = [], []
-    both = (g >= 0) & (p >= 0)
-    if not both.any():
+    g_ids, p_ids, r_size, s_size, overlap = _overlaps(gt, pred, min_region_cells)
+    if len(p_ids) == 0:
         return np.zeros(0), np.zeros(0)
-    pairs, overlap = np.unique(np.stack([g[both], p[both]]), axis=1, return_counts=True)
-    g_ids, g_size = np.unique(g[g >= 0], return_counts=True)
-    p_ids, p_size = np.unique(p[p >= 0], return_counts=True)
-    union = (g_size[np.searchsorted(g_ids, pairs[0])] + p_size[np.searchsorted(p_ids, pairs[1])]
-             - overlap)
-    iou = overlap / union
-    for k in _largest_per_group(pairs[0], iou):
-        if iou[k] > IOU_CORRECT and int(pairs[1, k]) in found_m2:
-            true.append(g_size[np.searchsorted(g_ids, pairs[0, k])] * cell ** 2)
-            found.append(float(found_m2[int(pairs[1, k])]))
-    return np.asarray(true, dtype=np.float64), np.asarray(found, dtype=np.float64)
+    iou = overlap / (r_size[:, None] + s_size[None, :] - overlap)
+    best = iou.argmax(axis=1)
+    found = (iou[np.arange(len(g_ids)), best] > IOU_CORRECT) & np.isin(p_ids[best],
+                                                                        list(found_m2))
+    return (r_size[found] * cell ** 2,
+            np.array([float(found_m2[int(j)]) for j in p_ids[best[found]]], dtype=np.float64))
 
 
 def _largest_per_group(group: np.ndarray, counts: np.ndarray) -> np.ndarray:

@@ -12,7 +12,7 @@ already waiting: only the newest is kept.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 import threading
 import time
 from typing import Any
@@ -40,8 +40,8 @@ class _Result:
     up_axis: str
     room_map: Any
     rooms: dict
-    query_maps: dict = field(default_factory=dict)
-    """query_tolerance [m] -> ``segmentation.room_map_within`` of it (rooms/get_room_id)."""
+    query_map: tuple | None = None
+    """(query_tolerance [m], ``segmentation.room_map_within`` of it) for rooms/get_room_id."""
 
 
 class _LatestCloud:
@@ -273,11 +273,9 @@ class RoomSegmentationNode(Node):
             response.message = 'point is outside the segmented map'
             return response
         tolerance = float(self._node_values['query_tolerance'])
-        query_map = result.query_maps.get(tolerance)
-        if query_map is None:                       # one map per tolerance, made on first use
-            query_map = seg.room_map_within(tolerance)
-            result.query_maps = {tolerance: query_map}
-        room_id = int(map_value_at(query_map, seg.grid, xyz[:, :2])[0])
+        if result.query_map is None or result.query_map[0] != tolerance:
+            result.query_map = (tolerance, seg.room_map_within(tolerance))  # made on first use
+        room_id = int(map_value_at(result.query_map[1], seg.grid, xyz[:, :2])[0])
         if room_id < 0:
             response.message = ('point is inside the map but in no room (none within'
                                 f' query_tolerance = {tolerance:g} m)')
