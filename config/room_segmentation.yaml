@@ -19,7 +19,7 @@ room_segmentation_node:
     max_voxels: 200000000  # Largest voxel grid accepted (a guard against a stray far-away point) [voxels].
     outlier_gap: 2.0  # Point clusters separated from the rest by at least this much empty space and holding fewer than outlier_min_fraction of the points are outliers (label -1) [m]; 0 = keep all.
     outlier_min_fraction: 0.01  # Smallest share of the points a cluster needs to be kept (see outlier_gap).
-    storey: -1  # Storey to segment, 0 = lowest; -1 = the cloud must be a single storey (a multi-storey cloud is refused with its floor heights, since §3.1 would join the storeys).
+    storey: -1  # Storey to segment, 0 = lowest; -1 = the cloud must be a single storey (a multi-storey cloud is refused with its floor heights, since §3.1 would join the storeys; the CLI and segment_storeys then segment every storey alone).
     storey_min_height: 1.8  # Least floor-to-ceiling clear height of a storey [m].
     storey_min_share: 0.2  # A level is another storey's floor when room-high free space stacked over room-high free space starts there in at least this share of the footprint's stacks.
     morphology_max_run: 0  # Longest busy run [voxels] freed by the busy-free-busy-free-busy pattern; 0 = any.

@@ -108,8 +108,9 @@ def _add_segment_parser(subparsers) -> None:
     p.add_argument('--voxel-size', metavar='M', type=float,
                    help='voxel edge length [m] (overrides the parameter file)')
     p.add_argument('--storey', metavar='K', type=int,
-                   help='segment storey K (0 = lowest) of a multi-storey cloud (overrides the '
-                        'parameter file)')
+                   help='segment storey K (0 = lowest) of a multi-storey cloud alone (overrides '
+                        'the parameter file); without it every storey is segmented, each alone, '
+                        'and a picture is written per storey (NAME_storeyK.png)')
     p.add_argument('-q', '--quiet', action='store_true', help='no progress messages on stderr')
     p.set_defaults(handler=_run_segment)
 
@@ -167,8 +168,9 @@ class SegmentRun:
     ----------
     points : (N, 3) float64 ndarray [m]
         The input points in the input frame.
-    segmentation : Segmentation
-        The pipeline result (in the z-up frame).
+    segmentation : Segmentation or BuildingSegmentation
+        The pipeline result (in the z-up frame): a BuildingSegmentation when the cloud held
+        several storeys and every one was segmented.
     report : dict
         The JSON report.
     written : list of Path
@@ -254,9 +256,12 @@ def build_report(input_path: Path, points: np.ndarray, segmentation, up: str,
     """
     from .io.axes import box_from_z_up, from_z_up
 
+    storey_results = getattr(segmentation, 'results', None)   # a BuildingSegmentation
     rooms = []
     for room in segmentation.rooms:
         entry = room.to_dict()
+        if storey_results is not None:
+            entry['storey'] = segmentation.storey_of_room(room.room_id)
         centroid = from_z_up(np.asarray(room.centroid, float)[None], up)[0]
         low, high = box_from_z_up(np.asarray(room.bbox_min, float),
                                   np.asarray(room.bbox_max, float), up)
@@ -264,11 +269,12 @@ def build_report(input_path: Path, points: np.ndarray, segmentation, up: str,
                      bbox_min=[round(float(v), 4) for v in low],
                      bbox_max=[round(float(v), 4) for v in high])
         rooms.append(entry)
+    per_storey = storey_results if storey_results is not None else [(None, segmentation)]
     stages = [{'name': s.name, 'seconds': round(float(s.seconds), 4),
-               'peak_rss_bytes': int(s.peak_rss_bytes)} for s in segmentation.stages]
+               'peak_rss_bytes': int(s.peak_rss_bytes), **({} if k is None else {'storey': k})}
+              for k, seg in per_storey for s in seg.stages]
     labels = np.asarray(segmentation.labels)
-    grid = segmentation.grid
-    return {
+    report = {
         'room_segmentation_version': __version__,
         'input': {'path': str(input_path), 'point_count': int(len(points)),
                   'finite_point_count': int(np.isfinite(points).all(axis=1).sum()),
@@ -277,15 +283,31 @@ def build_report(input_path: Path, points: np.ndarray, segmentation, up: str,
         'n_rooms': len(rooms),
         'labelled_point_count': int((labels >= 0).sum()),
         'rooms': rooms,
-        'grid': {'origin': [round(float(v), 6) for v in grid.origin],
-                 'voxel_size': float(grid.voxel_size), 'shape': [int(v) for v in grid.shape]},
         'stages': stages,
         'total': {'pipeline_seconds': round(sum(s['seconds'] for s in stages), 4),
                   'io_seconds': {k: round(v, 4) for k, v in io_seconds.items()},
                   'peak_rss_bytes': max([s['peak_rss_bytes'] for s in stages]
                                         + [_peak_rss_bytes()])},
-        'params': segmentation.params.to_dict(),
+        'params': per_storey[0][1].params.replace(storey=-1).to_dict()
+        if storey_results is not None else segmentation.params.to_dict(),
     }
+    if storey_results is None:
+        report['grid'] = _grid_entry(segmentation.grid)
+        return report
+    levels = segmentation.levels
+    report['storeys'] = [
+        {'storey': k, 'floor_z': round(float(levels.floors[k]), 4),
+         'top_z': (round(float(levels.splits[k]), 4) if k < len(levels.splits) else None),
+         **({'n_rooms': len(seg.rooms), 'room_ids': [r.room_id for r in seg.rooms],
+             'grid': _grid_entry(seg.grid)} if seg is not None
+            else {'n_rooms': 0, 'room_ids': [], 'error': segmentation.errors[k]})}
+        for k, seg in enumerate(segmentation.storeys)]
+    return report
+
+
+def _grid_entry(grid) -> dict:
+    return {'origin': [round(float(v), 6) for v in grid.origin],
+            'voxel_size': float(grid.voxel_size), 'shape': [int(v) for v in grid.shape]}
 
 
 def _json_safe(value: Any) -> Any:
@@ -304,17 +326,44 @@ def _writers(run: SegmentRun) -> dict[str, Callable[[Path], None]]:
     from .render import render_pf_map, render_room_map
 
     seg = run.segmentation
+    labels = seg.labels
 
     def report(path: Path) -> None:
         path.write_text(json.dumps(_json_safe(run.report), indent=2, allow_nan=False) + '\n')
 
-    return {
-        'output': lambda path: write_labelled_ply(path, run.points, seg.labels),
-        'labels': lambda path: write_labels_npy(path, seg.labels),
-        'pf_map': lambda path: render_pf_map(seg, path),
-        'room_map': lambda path: render_room_map(seg, path),
+    writers = {
+        'output': lambda path: write_labelled_ply(path, run.points, labels),
+        'labels': lambda path: write_labels_npy(path, labels),
         'report': report,
     }
+    pictures = {'pf_map': render_pf_map, 'room_map': render_room_map}
+    if not hasattr(seg, 'results'):
+        writers.update({dest: (lambda path, r=render: r(seg, path))
+                        for dest, render in pictures.items()})
+        return writers
+    n = len(seg.storeys)
+    for k, one in seg.results:                       # one picture per storey
+        for dest, render in pictures.items():
+            writers[(dest, k)] = (lambda path, r=render, one=one, k=k: r(
+                one, path, title=f'storey {k} of {n}: ' + ('PF map' if r is render_pf_map
+                                                             else 'rooms')))
+    return writers
+
+
+def _storey_outputs(outputs: dict, building) -> dict:
+    """``outputs`` with each picture replaced by one per storey: NAME_storeyK.png.
+
+    Two pictures cannot share a name (:func:`_planned_outputs`), so neither can their
+    per-storey files, nor can a .png be one of the other outputs or the input.
+    """
+    planned = {}
+    for dest, path in outputs.items():
+        if dest in ('pf_map', 'room_map'):
+            for k, _ in building.results:
+                planned[(dest, k)] = path.with_name(f'{path.stem}_storey{k}{path.suffix}')
+        else:
+            planned[dest] = path
+    return planned
 
 
 def write_outputs(outputs: dict[str, Path], writers: dict[str, Callable[[Path], None]]
@@ -364,7 +413,7 @@ def segment_command(args: argparse.Namespace) -> SegmentRun:
     CliError, PointCloudFormatError, SegmentationError
         With one-line messages; no output file exists afterwards.
     """
-    from .core import segment_rooms
+    from .core import segment_storeys
     from .io import read_points
     from .io.axes import to_z_up
 
@@ -375,7 +424,11 @@ def segment_command(args: argparse.Namespace) -> SegmentRun:
     points = read_points(args.input)
     read_seconds = time.perf_counter() - start
     log(f'read {len(points)} points from {args.input}: {read_seconds:.2f} s')
-    segmentation = segment_rooms(to_z_up(points, args.up), params, progress=log)
+    segmentation = segment_storeys(to_z_up(points, args.up), params, progress=log)
+    if len(segmentation.storeys) == 1:
+        segmentation = segmentation.storeys[0]
+    else:
+        outputs = _storey_outputs(outputs, segmentation)
     report = build_report(Path(args.input), points, segmentation, args.up,
                           {'read': read_seconds})
     write_start = time.perf_counter()
@@ -399,7 +452,9 @@ def summary_line(run: SegmentRun) -> str:
     labels = np.asarray(run.segmentation.labels)
     n = len(labels)
     labelled = int((labels >= 0).sum())
-    line = (f'{run.report["input"]["path"]}: {run.segmentation.n_rooms} rooms, '
+    storeys = len(getattr(run.segmentation, 'storeys', ())) > 1
+    where = f' on {len(run.segmentation.storeys)} storeys' if storeys else ''
+    line = (f'{run.report["input"]["path"]}: {run.segmentation.n_rooms} rooms{where}, '
             f'{labelled}/{n} points labelled ({100.0 * labelled / max(n, 1):.1f} %), '
             f'{run.seconds:.1f} s')
     if run.written:

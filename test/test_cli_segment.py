@@ -174,16 +174,33 @@ def test_report_json_is_strict():
 
 
 @pytest.mark.slow
-def test_two_storey_building_is_refused_then_segmented_storey_by_storey(tmp_path):
+def test_two_storey_building_is_segmented_storey_by_storey(tmp_path):
     points, gt = two_room_building(seed=3)
     n = len(points)
     stacked = np.vstack([points, points + [0.0, 0.0, 2.9]])      # a 0.3 m slab
     write_ply(tmp_path / 'building.ply', stacked, double=True)
+    # without --storey every storey is segmented alone, room ids unique across storeys
     result = _segment(tmp_path, '--quiet')
-    lines = result.stderr.splitlines()
-    assert result.returncode == 1 and len(lines) == 1, result.stderr
-    assert 'holds 2 storeys' in lines[0] and '--storey K' in lines[0]
-    assert 'Traceback' not in result.stderr and not os.listdir(tmp_path / 'out')
+    assert result.returncode == 0, result.stderr
+    assert '4 rooms on 2 storeys' in result.stdout
+    out = tmp_path / 'out'
+    assert sorted(p.name for p in out.iterdir()) == [
+        'labels.npy', 'pf_storey0.png', 'pf_storey1.png', 'report.json', 'rooms.ply',
+        'rooms_storey0.png', 'rooms_storey1.png']
+    labels = np.load(out / 'labels.npy')
+    report = json.loads((out / 'report.json').read_text())
+    assert [s['storey'] for s in report['storeys']] == [0, 1]
+    assert report['storeys'][1]['floor_z'] == pytest.approx(2.9, abs=0.2)
+    for k, mine in ((0, slice(0, n)), (1, slice(n, None))):
+        ids = set(report['storeys'][k]['room_ids'])
+        assert len(ids) == 2 and {r['id'] for r in report['rooms'] if r['storey'] == k} == ids
+        keep = labels[mine] >= 0
+        assert keep.mean() > 0.9 and set(labels[mine][keep]) == ids
+        assert adjusted_rand_score(gt[keep], labels[mine][keep]) > 0.9
+    for name in ('pf', 'rooms'):
+        os.remove(out / f'{name}_storey0.png')
+        os.remove(out / f'{name}_storey1.png')
+    # --storey K segments storey K alone, the other storey's points get -1
     for k in (0, 1):
         result = _segment(tmp_path, '--quiet', '--storey', str(k))
         assert result.returncode == 0, result.stderr
@@ -195,3 +212,4 @@ def test_two_storey_building_is_refused_then_segmented_storey_by_storey(tmp_path
         assert adjusted_rand_score(gt[keep], labels[mine][keep]) > 0.9
         report = json.loads((tmp_path / 'out' / 'report.json').read_text())
         assert report['params']['storey'] == k and len(report['rooms']) == 2
+        assert 'storeys' not in report and (out / 'pf.png').is_file()

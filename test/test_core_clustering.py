@@ -306,7 +306,10 @@ def narrowed_space_features(lintel: bool, n=16, gap=5, nz=12):
 
 
 def test_persistence_halves_in_plain_sight_are_one_room():
-    feat, _ = narrowed_space_features(lintel=False)
+    # a 1.26 m gap with no lintel: wider than a door, so the line of sight joins the halves
+    # whichever of the tied central cells is each half's most open one (at 0.9 m the narrowest
+    # PF on the line, 0.36 or 0.54 m of 1.44, straddles sight_narrowing_ratio 0.3)
+    feat, _ = narrowed_space_features(lintel=False, gap=7)
     labels = cluster_cells(feat, SegmentationParams())
     np.testing.assert_array_equal(labels, 0)
 
@@ -317,7 +320,7 @@ def test_persistence_a_lintel_makes_the_gap_a_doorway():
 
 
 def test_persistence_without_sight_test_the_narrowing_splits():
-    feat, half = narrowed_space_features(lintel=False)
+    feat, half = narrowed_space_features(lintel=False, gap=7)
     labels = cluster_cells(feat, SegmentationParams(sight_test=False))
     assert_split_at_the_door(labels, half)
 

@@ -8,6 +8,7 @@ from room_segmentation.core import (
     SegmentationError,
     SegmentationParams,
     segment_rooms,
+    segment_storeys,
     storeys,
     voxel_grid,
 )
@@ -121,6 +122,48 @@ def test_one_storey_of_two(one_storey, two_storeys, k):
         assert (labels[room == side] >= 0).mean() > 0.9
 
 
+def test_every_storey_segmented_alone_with_ids_unique_across_storeys(two_storeys):
+    points, n_lower = two_storeys
+    building = segment_storeys(points, PERSISTENCE)
+    assert len(building.storeys) == 2 and not building.errors
+    np.testing.assert_allclose(building.levels.floors, [0.0, SLAB_TOP], atol=0.2)
+    # storey k is what segment_rooms gives with storey = k, its ids after those below it
+    alone = [segment_rooms(points, PERSISTENCE.replace(storey=k)) for k in (0, 1)]
+    shift = alone[0].n_rooms
+    np.testing.assert_array_equal(building.storeys[0].labels, alone[0].labels)
+    np.testing.assert_array_equal(building.storeys[1].labels,
+                                  np.where(alone[1].labels >= 0, alone[1].labels + shift, -1))
+    labels = building.labels
+    assert set(labels[:n_lower][labels[:n_lower] >= 0]) == {0, 1}
+    assert set(labels[n_lower:][labels[n_lower:] >= 0]) == {2, 3}
+    assert [r.room_id for r in building.rooms] == [0, 1, 2, 3]
+    assert [building.storey_of_room(i) for i in range(5)] == [0, 0, 1, 1, None]
+    # a query's height picks the storey: the same x, y is a room below and one above
+    xy = building.storeys[0].grid.cell_centres_xy(np.argwhere(alone[0].room_map == 0)[:1])[0]
+    answers = building.room_at([[xy[0], xy[1], 1.0], [xy[0], xy[1], SLAB_TOP + 1.0]])
+    assert answers[0] == 0 and answers[1] == alone[1].room_at(xy[None])[0] + shift
+
+
+def test_a_single_storey_cloud_is_one_result(one_storey):
+    building = segment_storeys(one_storey[0], PERSISTENCE)
+    assert len(building.storeys) == 1 and building.levels is None
+    np.testing.assert_array_equal(building.labels,
+                                  segment_rooms(one_storey[0], PERSISTENCE).labels)
+
+
+def test_a_storey_that_cannot_be_segmented_is_named(two_storeys):
+    points, n_lower = two_storeys
+    upper = points[n_lower:][::2]                    # half the points of the upper storey
+    cloud = np.vstack([points[:n_lower], upper])
+    building = segment_storeys(cloud, PERSISTENCE.replace(min_points=n_lower - 1))
+    assert building.storeys[0] is not None and building.storeys[1] is None
+    assert f'storey 1 has {len(upper)} points' in building.errors[1]
+    assert (building.labels[n_lower:] == -1).all() and building.n_rooms == 2
+    with pytest.raises(SegmentationError, match=r'no storey of the 2 could be segmented '
+                                                r'\(storey 0: storey 0 has'):
+        segment_storeys(cloud, PERSISTENCE.replace(min_points=n_lower + 1))
+
+
 def test_storey_out_of_range(two_storeys, one_storey):
     with pytest.raises(SegmentationError, match=r'storey=2 was asked for, but the cloud holds 2'):
         segment_rooms(two_storeys[0], PERSISTENCE.replace(storey=2))
@@ -188,5 +231,11 @@ def test_slab_split_between_ceiling_and_floor_bands():
     z = np.concatenate([ceiling, floor, wall])
     split = storeys._slab_split(z, 2.2, 2.9, 2.72)
     assert 2.52 < split < 2.78
+    # a sloped ceiling (no dense band) under an empty slab, a floor with a sparse lower tail:
+    # the split is in the empty slab, and no floor point falls to the storey below
+    sloped = rng.uniform(3.9, 4.42, 3000)
+    upper = np.concatenate([rng.normal(4.78, 0.008, 5000), rng.uniform(4.72, 4.76, 40)])
+    split = storeys._slab_split(np.concatenate([sloped, upper]), 4.3, 4.85, 4.67)
+    assert 4.42 < split < upper.min()
     # nothing in the upper floor's voxel: the split falls back to the voxel's bottom
     assert storeys._slab_split(ceiling, 2.2, 2.9, 2.72) == pytest.approx(2.72)

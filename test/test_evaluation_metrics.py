@@ -29,6 +29,8 @@ def test_perfect_split_scores_100():
     for v in (m.precision_micro, m.precision_macro, m.recall_micro, m.recall_macro,
               m.iou_mean_gt):
         assert v == pytest.approx(100.0)
+    # ceilings were not asked for: the JSON carries no empty entry for them
+    assert 'ceilings' not in m.to_dict() and m.to_dict()['room_errors'] == 0
 
 
 def test_merge_of_two_rooms():

@@ -1,11 +1,19 @@
 """The algorithm of Bobkov et al. (ICME 2017), one module per stage; never imports rclpy."""
 
 from .params import SegmentationParams
-from .result import Room, Segmentation, SegmentationError, StageReport, VoxelGrid
+from .result import (
+    BuildingSegmentation,
+    MultiStoreyError,
+    Room,
+    Segmentation,
+    SegmentationError,
+    StageReport,
+    VoxelGrid,
+)
 
 __all__ = [
-    'Room', 'Segmentation', 'SegmentationError', 'SegmentationParams', 'StageReport',
-    'VoxelGrid', 'segment_rooms',
+    'BuildingSegmentation', 'MultiStoreyError', 'Room', 'Segmentation', 'SegmentationError',
+    'SegmentationParams', 'StageReport', 'VoxelGrid', 'segment_rooms', 'segment_storeys',
 ]
 
 
@@ -14,3 +22,10 @@ def segment_rooms(points, params=None, progress=None):
     from .pipeline import segment_rooms as _segment_rooms
 
     return _segment_rooms(points, params=params, progress=progress)
+
+
+def segment_storeys(points, params=None, progress=None):
+    """Segment every storey of ``points`` alone; see :func:`.pipeline.segment_storeys`."""
+    from .pipeline import segment_storeys as _segment_storeys
+
+    return _segment_storeys(points, params=params, progress=progress)

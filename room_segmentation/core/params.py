@@ -182,7 +182,8 @@ class SegmentationParams:
     """Smallest share of the points a cluster needs to be kept (see outlier_gap)."""
     storey: int = -1
     """Storey to segment, 0 = lowest; -1 = the cloud must be a single storey (a multi-storey
-    cloud is refused with its floor heights, since §3.1 would join the storeys)."""
+    cloud is refused with its floor heights, since §3.1 would join the storeys; the CLI and
+    segment_storeys then segment every storey alone)."""
     storey_min_height: float = 1.8
     """Least floor-to-ceiling clear height of a storey [m]."""
     storey_min_share: float = 0.2

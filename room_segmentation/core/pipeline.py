@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from contextlib import contextmanager
+import dataclasses
 import os
 import threading
 import time
@@ -23,7 +24,14 @@ from . import (
     wall_lines,
 )
 from .params import SegmentationParams
-from .result import Room, Segmentation, SegmentationError, StageReport
+from .result import (
+    BuildingSegmentation,
+    MultiStoreyError,
+    Room,
+    Segmentation,
+    SegmentationError,
+    StageReport,
+)
 
 
 def _rss_bytes() -> int:
@@ -196,6 +204,76 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
                         busy=busy, potential_field=pf3d, stages=prof.stages, params=params)
 
 
+def segment_storeys(points: np.ndarray, params: SegmentationParams | None = None,
+                    progress: Callable[[str], None] | None = None) -> BuildingSegmentation:
+    """Segment every storey of a cloud, each alone, with room ids unique across the storeys.
+
+    §3.1 encloses one storey: fed two, the free space of the slab between them joins them
+    (docs/method.md, "Storeys"). So each storey found by :func:`.storeys.find_storeys` is
+    cut out and segmented as :func:`segment_rooms` does with ``storey`` = k, and storey k's
+    room ids are shifted past those of the storeys below it.
+
+    Parameters
+    ----------
+    points : (N, 3) array_like [m]
+        The cloud, z up.
+    params : SegmentationParams, optional
+        ``storey`` must be -1 (every storey); ``storey`` = K gives storey K alone.
+    progress : callable, optional
+        Called with one line per finished stage and storey.
+
+    Returns
+    -------
+    BuildingSegmentation
+        One result per storey; a single-storey cloud gives one result, the same as
+        :func:`segment_rooms`.
+
+    Raises
+    ------
+    SegmentationError
+        The cloud as a whole cannot be segmented (empty, all-NaN, too small), or no storey
+        gave a result (the message names each storey's reason).
+    """
+    params = params or SegmentationParams()
+    if params.storey >= 0:
+        return BuildingSegmentation([segment_rooms(points, params, progress)])
+    try:
+        return BuildingSegmentation([segment_rooms(points, params, progress)])
+    except MultiStoreyError as exc:
+        levels = exc.storeys
+    results: list[Segmentation | None] = []
+    errors: dict[int, str] = {}
+    offset = 0
+    for k in range(levels.count):
+        if progress is not None:
+            progress(f'storey {k} of {levels.count} (floor at z = {levels.floors[k]:.2f} m)')
+        try:
+            seg = segment_rooms(points, params.replace(storey=k), progress)
+        except SegmentationError as exc:
+            errors[k] = str(exc)
+            results.append(None)
+            if progress is not None:
+                progress(f'storey {k}: not segmented: {exc}')
+            continue
+        results.append(_renumbered(seg, offset))
+        offset += max((r.room_id for r in seg.rooms), default=-1) + 1
+    if not any(seg is not None for seg in results):
+        reasons = '; '.join(f'storey {k}: {m}' for k, m in errors.items())
+        raise SegmentationError(f'no storey of the {levels.count} could be segmented '
+                                f'({reasons})')
+    return BuildingSegmentation(results, levels, errors)
+
+
+def _renumbered(seg: Segmentation, offset: int) -> Segmentation:
+    """``seg`` with every room id shifted by ``offset`` (labels, room map, rooms)."""
+    if offset == 0:
+        return seg
+    return dataclasses.replace(
+        seg, labels=np.where(seg.labels >= 0, seg.labels + offset, -1).astype(np.int32),
+        room_map=np.where(seg.room_map >= 0, seg.room_map + offset, -1).astype(np.int32),
+        rooms=[dataclasses.replace(r, room_id=r.room_id + offset) for r in seg.rooms])
+
+
 def _split_along_wall_lines(room_map, busy, dom, params):
     """Rooms split along the wall chains of dom1 and dom2 (core/wall_lines.py)."""
     s = params.voxel_size
@@ -208,18 +286,26 @@ def _split_along_wall_lines(room_map, busy, dom, params):
 
 
 def _one_storey(pts, keep, found, params):
-    """Crop the cloud to storey ``params.storey`` of ``found`` and voxelize it again."""
+    """Crop the cloud to storey ``params.storey`` of ``found`` and voxelize it again.
+
+    The storey's stray clusters are dropped as the whole cloud's are
+    (:func:`.voxel_grid.main_body`).
+    """
     floors = ', '.join(f'{z:.2f}' for z in found.floors)
     if params.storey < 0:
-        raise SegmentationError(
+        raise MultiStoreyError(
             f'the cloud holds {found.count} storeys (floors at z = {floors} m) and is '
             f'segmented one storey at a time: set storey to 0..{found.count - 1} '
-            f'(CLI: --storey K)')
+            f'(CLI: --storey K; without it the CLI segments every storey)', found)
     if params.storey >= found.count:
         raise SegmentationError(
             f'storey={params.storey} was asked for, but the cloud holds {found.count} '
             f'storey(s) (floors at z = {floors} m)')
     inside = found.index_of(pts[:, 2]) == params.storey
+    # stray clusters are judged within the storey: another storey next to them (a scan seen
+    # through a window lies beside the floor above) must not keep them in
+    inside[inside] = voxel_grid.main_body(pts[inside], params.outlier_gap,
+                                          params.outlier_min_fraction)
     keep = keep.copy()
     keep[keep] = inside
     pts = pts[inside]

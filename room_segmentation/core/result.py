@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .params import SegmentationParams
+
+if TYPE_CHECKING:
+    from .storeys import Storeys
 
 QUERY_TOLERANCE = 0.3
 """Default reach [m] of a room query off the room map (the node's ``query_tolerance``)."""
@@ -17,6 +21,20 @@ class SegmentationError(ValueError):
 
     The message is one line meant for a user.
     """
+
+
+class MultiStoreyError(SegmentationError):
+    """A cloud of several storeys was given to a one-storey segmentation (``storey`` = -1).
+
+    Attributes
+    ----------
+    storeys : Storeys
+        The storeys found (floor heights and the heights that separate them).
+    """
+
+    def __init__(self, message: str, storeys: Storeys):
+        super().__init__(message)
+        self.storeys = storeys
 
 
 @dataclass(frozen=True)
@@ -197,3 +215,72 @@ def map_value_at(cell_map: np.ndarray, grid: VoxelGrid, xy: np.ndarray) -> np.nd
     out = np.full((len(ij),) + cell_map.shape[2:], -1, dtype=np.int32)
     out[inside] = cell_map[ij[inside, 0], ij[inside, 1]]
     return out
+
+
+@dataclass
+class BuildingSegmentation:
+    """Every storey of a cloud, each segmented alone (:func:`.pipeline.segment_storeys`).
+
+    Attributes
+    ----------
+    storeys : list of Segmentation or None
+        Storey k's result (k = 0 is the lowest), as :func:`.pipeline.segment_rooms` gives it
+        with ``storey`` = k: its labels cover all N input points (-1 on the other storeys).
+        Room ids are unique across the storeys (storey k's ids follow storey k - 1's). None
+        for a storey that could not be segmented (its reason is in ``errors``).
+    levels : Storeys or None
+        The storeys found; None for a single-storey cloud.
+    errors : dict of int -> str
+        Why storey k gave no result (one line each), for the storeys that are None.
+    """
+
+    storeys: list[Segmentation | None]
+    levels: Storeys | None = None
+    errors: dict[int, str] = field(default_factory=dict)
+
+    @property
+    def results(self) -> list[tuple[int, Segmentation]]:
+        """(storey index, result) of the storeys that were segmented."""
+        return [(k, seg) for k, seg in enumerate(self.storeys) if seg is not None]
+
+    @property
+    def labels(self) -> np.ndarray:
+        """(N,) int32 room id per input point over all storeys; -1 = in no room."""
+        out = None
+        for _, seg in self.results:
+            out = seg.labels.copy() if out is None else np.where(seg.labels >= 0, seg.labels,
+                                                                 out)
+        return out
+
+    @property
+    def rooms(self) -> list[Room]:
+        """The rooms of every storey, by id."""
+        return [room for _, seg in self.results for room in seg.rooms]
+
+    @property
+    def n_rooms(self) -> int:
+        return len(self.rooms)
+
+    def storey_of_room(self, room_id: int) -> int | None:
+        """Index of the storey holding room ``room_id`` (None: no such room)."""
+        for k, seg in self.results:
+            if seg.room_by_id(room_id) is not None:
+                return k
+        return None
+
+    def room_at(self, xyz: np.ndarray, max_distance: float = 0.0) -> np.ndarray:
+        """Room id of each query point ``xyz`` : (M, 3) [m], z choosing the storey.
+
+        A point is looked up in the room map of the storey its height falls in (the storeys
+        are separated inside their slabs, ``levels.splits``); -1 outside every room, and for
+        a storey with no result. ``max_distance`` as in :meth:`Segmentation.room_at`.
+        """
+        xyz = np.atleast_2d(np.asarray(xyz, dtype=np.float64))
+        storey = (np.zeros(len(xyz), dtype=np.intp) if self.levels is None
+                  else self.levels.index_of(xyz[:, 2]))
+        out = np.full(len(xyz), -1, dtype=np.int32)
+        for k, seg in self.results:
+            mine = storey == k
+            if mine.any():
+                out[mine] = seg.room_at(xyz[mine, :2], max_distance)
+        return out

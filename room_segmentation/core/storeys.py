@@ -135,7 +135,11 @@ def _slab_split(z: np.ndarray, low: float, high: float, floor_low: float,
     The upper storey's floor surface is the highest dense 2 cm of height in [floor_low, high]
     (its floor voxel); the lower storey's ceiling is the next band below it, down to ``low``, that
     is at least a tenth as dense (walls are far sparser than a floor or a ceiling).  The split
-    lies halfway between the two; without a ceiling band, just under the floor.
+    lies halfway between the two; without a ceiling band, just under the floor. But when at
+    least three empty bins lie together under the floor band (and over the ceiling band, if
+    any), the split is the middle of the highest such stretch: the slab the scan has no points
+    of. A sloped ceiling makes no dense band, and a floor's sparse lowest points must not fall
+    to the storey below.
     """
     edges = np.arange(low, high + bin_size, bin_size)
     counts, _ = np.histogram(z[(z >= low) & (z <= high)], bins=edges)
@@ -150,6 +154,18 @@ def _slab_split(z: np.ndarray, low: float, high: float, floor_low: float,
     while bottom > 0 and dense[bottom - 1]:
         bottom -= 1
     ceiling = np.flatnonzero(dense[:bottom])
+    above_ceiling = ceiling[-1] + 1 if len(ceiling) else 0
+    gap = _highest_empty_stretch(counts[above_ceiling:surface], 3)
+    if gap is not None:
+        return float(0.5 * (edges[above_ceiling + gap[0]] + edges[above_ceiling + gap[1]]))
     if len(ceiling) == 0:
         return float(edges[bottom] - 0.5 * bin_size)
     return float(0.5 * (edges[ceiling[-1] + 1] + edges[bottom]))
+
+
+def _highest_empty_stretch(counts: np.ndarray, min_bins: int) -> tuple[int, int] | None:
+    """Bins [first, last) of the highest run of at least ``min_bins`` zeros in ``counts``."""
+    empty = np.concatenate([[False], counts == 0, [False]])
+    change = np.flatnonzero(np.diff(empty.astype(np.int8)))
+    runs = [(a, b) for a, b in zip(change[0::2], change[1::2]) if b - a >= min_bins]
+    return (int(runs[-1][0]), int(runs[-1][1])) if runs else None

@@ -72,8 +72,11 @@ class FloorMetrics:
     ceilings: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
-        """Plain JSON-friendly dict."""
-        return asdict(self)
+        """Plain JSON-friendly dict; ``ceilings`` only when they were computed."""
+        out = asdict(self)
+        if not out['ceilings']:
+            del out['ceilings']
+        return out
 
 
 def floor_metrics(gt: np.ndarray, pred: np.ndarray, min_region_cells: int = 100,
