@@ -256,7 +256,7 @@ def build_report(input_path: Path, points: np.ndarray, segmentation, up: str,
     """
     from .io.axes import box_from_z_up, from_z_up
 
-    storey_results = getattr(segmentation, 'results', None)   # a BuildingSegmentation
+    storey_results = segmentation.results if _is_building(segmentation) else None
     rooms = []
     for room in segmentation.rooms:
         entry = room.to_dict()
@@ -305,6 +305,13 @@ def build_report(input_path: Path, points: np.ndarray, segmentation, up: str,
     return report
 
 
+def _is_building(segmentation) -> bool:
+    """Whether ``segmentation`` holds several storeys (a BuildingSegmentation)."""
+    from .core import BuildingSegmentation
+
+    return isinstance(segmentation, BuildingSegmentation)
+
+
 def _grid_entry(grid) -> dict:
     return {'origin': [round(float(v), 6) for v in grid.origin],
             'voxel_size': float(grid.voxel_size), 'shape': [int(v) for v in grid.shape]}
@@ -337,7 +344,7 @@ def _writers(run: SegmentRun) -> dict[str, Callable[[Path], None]]:
         'report': report,
     }
     pictures = {'pf_map': render_pf_map, 'room_map': render_room_map}
-    if not hasattr(seg, 'results'):
+    if not _is_building(seg):
         writers.update({dest: (lambda path, r=render: r(seg, path))
                         for dest, render in pictures.items()})
         return writers
@@ -452,8 +459,8 @@ def summary_line(run: SegmentRun) -> str:
     labels = np.asarray(run.segmentation.labels)
     n = len(labels)
     labelled = int((labels >= 0).sum())
-    storeys = len(getattr(run.segmentation, 'storeys', ())) > 1
-    where = f' on {len(run.segmentation.storeys)} storeys' if storeys else ''
+    where = (f' on {len(run.segmentation.storeys)} storeys' if _is_building(run.segmentation)
+             else '')
     line = (f'{run.report["input"]["path"]}: {run.segmentation.n_rooms} rooms{where}, '
             f'{labelled}/{n} points labelled ({100.0 * labelled / max(n, 1):.1f} %), '
             f'{run.seconds:.1f} s')

@@ -235,9 +235,7 @@ def segment_storeys(points: np.ndarray, params: SegmentationParams | None = None
         gave a result (the message names each storey's reason).
     """
     params = params or SegmentationParams()
-    if params.storey >= 0:
-        return BuildingSegmentation([segment_rooms(points, params, progress)])
-    try:
+    try:        # storey = K, or a single storey, is one run; several storeys raise
         return BuildingSegmentation([segment_rooms(points, params, progress)])
     except MultiStoreyError as exc:
         levels = exc.storeys

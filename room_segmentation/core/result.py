@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -243,7 +244,7 @@ class BuildingSegmentation:
         """(storey index, result) of the storeys that were segmented."""
         return [(k, seg) for k, seg in enumerate(self.storeys) if seg is not None]
 
-    @property
+    @cached_property
     def labels(self) -> np.ndarray:
         """(N,) int32 room id per input point over all storeys; -1 = in no room."""
         out = None
