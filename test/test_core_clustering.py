@@ -541,3 +541,16 @@ def test_spaces_in_sight_through_a_door_wide_gap_stay_apart():
     narrowest = _clustering._narrowest_between(feat, raw, np.array([a, a, a]),
                                                np.array([b, a, cell_at(feat, 7, 4)]))
     np.testing.assert_allclose(narrowest, [0.7, 1.5, 0.7])
+
+
+def test_first_maximum_position_breaks_ties_by_c_order_like_brute_force():
+    from room_segmentation.core.clustering import _first_maximum_position
+
+    rng = np.random.default_rng(5)
+    image = rng.integers(0, 4, size=(30, 40)).astype(np.float64) * 0.18   # many ties
+    lab, n = ndimage.label(image >= 0.36)
+    got = _first_maximum_position(image, lab, ndimage.maximum(image, lab, np.arange(1, n + 1)))
+    for c in range(1, n + 1):
+        cells = np.argwhere(lab == c)                     # C order
+        values = image[lab == c]
+        assert got[c - 1] == tuple(cells[np.flatnonzero(values == values.max())[0]])

@@ -351,13 +351,13 @@ def cluster_persistence(feat: CellFeatures, graph, params,
         level = _Level(lab, ndimage.sum_labels(np.ones(image.shape), lab, idx),
                        ndimage.maximum(image, lab, idx), np.zeros(n + 1, dtype=bool))
         if prev is not None:
-            prev_idx = np.arange(1, len(prev.peak) + 1)
             # a representative cell of every previous component -> its parent now
-            reps = ndimage.maximum_position(image, prev.lab, prev_idx)
+            reps = _first_maximum_position(image, prev.lab, prev.peak)
             sight_reps = None
             if use_sight:
-                sight_reps = cell_index[tuple(np.transpose(ndimage.maximum_position(
-                    raw_image, prev.lab, prev_idx)))]
+                raw_peak = ndimage.maximum(raw_image, prev.lab, np.arange(1, len(prev.peak) + 1))
+                sight_reps = cell_index[tuple(np.transpose(_first_maximum_position(
+                    raw_image, prev.lab, raw_peak)))]
             parent = np.array([lab[r] for r in reps], dtype=np.int64)
             counts = np.bincount(parent, minlength=n + 1)
             comp = prev.lab[ii, jj]             # previous component of every cell
@@ -391,6 +391,22 @@ def cluster_persistence(feat: CellFeatures, graph, params,
         _seed_remote_space(feat, book, cell_index, raw, params, use_sight)
     grown, _ = grow_clusters(graph, book.seeds)
     return grown
+
+
+def _first_maximum_position(image: np.ndarray, lab: np.ndarray, peak: np.ndarray
+                            ) -> list[tuple]:
+    """Position of the maximum of ``image`` in each component 1..n of ``lab``.
+
+    ``peak`` : (n,) is that maximum per component (``ndimage.maximum``). Ties go to the first
+    position in C order: ``ndimage.maximum_position`` breaks them by an unstable sort, whose
+    order depends on the CPU's vector instructions, and the PF map is full of ties (distances
+    in whole voxels, the cap).
+    """
+    top = np.zeros(len(peak) + 1)
+    top[1:] = peak
+    flat = np.flatnonzero((lab > 0) & (image == top[lab]))
+    _, first = np.unique(lab.flat[flat], return_index=True)
+    return [tuple(int(v) for v in np.unravel_index(f, image.shape)) for f in flat[first]]
 
 
 @dataclass
