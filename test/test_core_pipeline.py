@@ -1,5 +1,10 @@
 """segment_rooms end to end on a hand-built two-room cloud, and its input errors."""
 
+import os
+from pathlib import Path
+import subprocess
+import sys
+
 from core_fixtures import two_room_cloud
 import numpy as np
 import pytest
@@ -182,6 +187,32 @@ def test_same_seed_same_result(two_rooms):
     points, _, seg = two_rooms
     again = segment_rooms(points, PERSISTENCE)
     np.testing.assert_array_equal(again.labels, seg.labels)
+
+
+_LABELS_DIGEST = """
+import hashlib
+from core_fixtures import two_room_cloud
+from room_segmentation.core import SegmentationParams, segment_rooms
+points, _ = two_room_cloud(seed=0)
+for clustering in ('persistence', 'paper'):
+    seg = segment_rooms(points, SegmentationParams(clustering=clustering))
+    print(clustering, seg.n_rooms, hashlib.sha256(seg.labels.tobytes()).hexdigest())
+"""
+
+
+def test_labels_do_not_depend_on_the_number_of_threads():
+    """open3d's normals run on every core: one thread or two must give the same labels."""
+    here = Path(__file__).parent
+    outputs = []
+    for threads in ('1', '2'):
+        env = dict(os.environ, OMP_NUM_THREADS=threads,
+                   PYTHONPATH=os.pathsep.join([str(here), os.environ.get('PYTHONPATH', '')]))
+        result = subprocess.run([sys.executable, '-c', _LABELS_DIGEST], env=env, cwd=here,
+                                capture_output=True, text=True, timeout=300)
+        assert result.returncode == 0, result.stderr[-2000:]
+        outputs.append(result.stdout.split())
+    assert outputs[0] == outputs[1]
+    assert outputs[0][1] == '2' and outputs[0][4] != '0'   # the rooms were found at all
 
 
 def test_progress_gets_one_line_per_stage():
