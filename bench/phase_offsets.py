@@ -22,6 +22,7 @@ import argparse
 import json
 import multiprocessing as mp
 import sys
+import time
 
 import numpy as np
 
@@ -45,23 +46,24 @@ def _case(job: tuple) -> dict:
     case = build_suite(suite, data=data, scan_seed=scan_seed)[index]
     scan = case.load()
     wall_phase = voxel_grid._wall_phase
-    labels, metrics = [], []
+    labels, runs = [], []
     try:
         for dx, dy in OFFSETS:
             def moved(points, floor, voxel_size, *args, _d=(dx, dy), **kwargs):
                 offset = wall_phase(points, floor, voxel_size, *args, **kwargs)
                 return (offset + np.asarray(_d) * voxel_size) % voxel_size
             voxel_grid._wall_phase = moved
+            started, peak = time.perf_counter(), 0
             try:
-                lab = segment_rooms(scan.points).labels
+                seg = segment_rooms(scan.points)
+                lab, peak = seg.labels, max(s.peak_rss_bytes for s in seg.stages)
             except SegmentationError:
                 lab = np.full(len(scan.points), -1, dtype=np.int32)
             pred = rasterize_labels(scan.points[:, :2], lab, scan.origin, scan.cell,
                                     scan.gt_raster.shape)
-            m = floor_metrics(scan.gt_raster, pred)
-            metrics.append({'room_errors': m.room_errors, 'rooms': m.n_gt_rooms,
-                            'precision_micro': m.precision_micro,
-                            'recall_micro': m.recall_micro, 'iou_mean_gt': m.iou_mean_gt})
+            # one run in the benchmark's result format, so that summarize() pools the runs
+            runs.append({'metrics': floor_metrics(scan.gt_raster, pred).to_dict(),
+                         'seconds': time.perf_counter() - started, 'peak_rss_bytes': peak})
             labels.append(lab)
     finally:
         voxel_grid._wall_phase = wall_phase
@@ -71,22 +73,26 @@ def _case(job: tuple) -> dict:
     for i in range(len(OFFSETS)):
         for j in range(i + 1, len(OFFSETS)):
             ari[i, j] = ari[j, i] = adjusted_rand_index(labels[i][sub], labels[j][sub])
-    return {'name': case.name, 'metrics': metrics, 'ari': ari.tolist(),
+    return {'name': case.name, 'runs': runs, 'ari': ari.tolist(),
             'medoid': int(np.argmax(ari.sum(axis=1)))}
 
 
 def table(results: list[dict]) -> str:
-    """Markdown: room errors pooled, precision / recall / IoU means over the cases."""
+    """Markdown: room errors pooled, precision / recall / IoU means over the cases.
+
+    Each row is :func:`room_segmentation.evaluation.benchmark.summarize` over one run per case.
+    """
+    from room_segmentation.evaluation.benchmark import summarize
+
     lines = ['| grid | room errors | room error rate % | precision micro | recall micro '
              '| IoU mean gt |', '|---|---|---|---|---|---|']
     picks = [(label, [k] * len(results)) for k, label in enumerate(LABELS)]
     picks.append(('medoid of the four', [r['medoid'] for r in results]))
     for label, chosen in picks:
-        ms = [r['metrics'][k] for r, k in zip(results, chosen)]
-        errors, rooms = sum(m['room_errors'] for m in ms), sum(m['rooms'] for m in ms)
-        means = [float(np.mean([m[k] for m in ms]))
-                 for k in ('precision_micro', 'recall_micro', 'iou_mean_gt')]
-        lines.append(f'| {label} | {errors} | {100.0 * errors / max(1, rooms):.1f} | '
+        total = summarize([r['runs'][k] for r, k in zip(results, chosen)])
+        means = (total['precision_micro'], total['recall_micro'], total['iou_mean_gt'])
+        lines.append(f'| {label} | {total["room_errors"]} | '
+                     f'{total["room_error_rate_pooled"]:.1f} | '
                      + ' | '.join(f'{v:.2f}' for v in means) + ' |')
     return '\n'.join(lines)
 

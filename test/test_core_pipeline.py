@@ -205,8 +205,8 @@ def test_labels_do_not_depend_on_the_number_of_threads():
     here = Path(__file__).parent
     outputs = []
     for threads in ('1', '2'):
-        env = dict(os.environ, OMP_NUM_THREADS=threads,
-                   PYTHONPATH=os.pathsep.join([str(here), os.environ.get('PYTHONPATH', '')]))
+        path = [str(here), *filter(None, [os.environ.get('PYTHONPATH')])]
+        env = dict(os.environ, OMP_NUM_THREADS=threads, PYTHONPATH=os.pathsep.join(path))
         result = subprocess.run([sys.executable, '-c', _LABELS_DIGEST], env=env, cwd=here,
                                 capture_output=True, text=True, timeout=300)
         assert result.returncode == 0, result.stderr[-2000:]
