@@ -2,14 +2,16 @@
 """Quality of segment_rooms on perturbed copies of simulated buildings (a table for docs/).
 
     .venv/bin/python bench/robustness.py [--maps synthetic_00,synthetic_08] [--seed 0]
+        [--only TEXT] [--param NAME=VALUE]
 
 Each building of the synthetic suite (seeded ray-cast scan with ground truth) is segmented as
 it is and after one perturbation at a time: a georeferenced frame, a turn about z, a tilt,
 Gaussian range noise, thinning, uniform random points in the bounding box, stray points far
 away. The figures are those of the benchmark (docs/evaluation.md), computed on the original
 points, so a perturbation that moves points is judged where the points belong; added points are
-not scored. Default parameters throughout, one run each (the quality figures are deterministic;
-no time is measured).
+not scored. Default parameters unless ``--param`` changes one (e.g. ``noise_lone_share=0``, the
+run without the noise filter); ``--only`` keeps the perturbations whose name holds the text.
+One run each (the quality figures are deterministic; no time is measured).
 """
 
 from __future__ import annotations
@@ -20,10 +22,13 @@ from collections.abc import Callable
 import numpy as np
 
 from room_segmentation.core import SegmentationError, segment_rooms
+from room_segmentation.evaluation.commands import _params
 from room_segmentation.evaluation.metrics import evaluate_points
 from room_segmentation.evaluation.suites import build_suite
 
 Perturbation = Callable[[np.ndarray, np.random.Generator], tuple[np.ndarray, np.ndarray]]
+"""(points, rng) -> (cloud, source): the perturbed cloud and, per row of it, the index of the
+original point it comes from (-1 for an added point)."""
 
 
 def _rotation(axis: int, degrees: float) -> np.ndarray:
@@ -37,7 +42,7 @@ def _rotation(axis: int, degrees: float) -> np.ndarray:
 
 def _moved(f):
     """A perturbation that moves every point (all points scored)."""
-    return lambda p, rng: (f(p, rng), np.ones(len(p), dtype=bool))
+    return lambda p, rng: (f(p, rng), np.arange(len(p)))
 
 
 def _about_centre(r: np.ndarray):
@@ -48,7 +53,7 @@ def _added(make):
     """A perturbation that appends points (only the original ones scored)."""
     def apply(p, rng):
         extra = make(p, rng)
-        return np.vstack([p, extra]), np.r_[np.ones(len(p), bool), np.zeros(len(extra), bool)]
+        return np.vstack([p, extra]), np.r_[np.arange(len(p)), np.full(len(extra), -1)]
     return apply
 
 
@@ -59,8 +64,17 @@ def _uniform(share: float):
 
 def _thinned(keep: float):
     def apply(p, rng):
-        mask = rng.random(len(p)) < keep
-        return p[mask], mask
+        index = np.flatnonzero(rng.random(len(p)) < keep)
+        return p[index], index
+    return apply
+
+
+def _thinned_noisy(keep: float, share: float):
+    """Thinned, then uniform random points in the bounding box (a sparse noisy scan)."""
+    def apply(p, rng):
+        cloud, index = _thinned(keep)(p, rng)
+        extra = rng.uniform(p.min(axis=0), p.max(axis=0), (int(share * len(cloud)), 3))
+        return np.vstack([cloud, extra]), np.r_[index, np.full(len(extra), -1)]
     return apply
 
 
@@ -77,6 +91,9 @@ PERTURBATIONS: dict[str, Perturbation] = {
     'uniform random points 1 %': _uniform(0.01),
     'uniform random points 2 %': _uniform(0.02),
     'uniform random points 5 %': _uniform(0.05),
+    'uniform random points 10 %': _uniform(0.1),
+    'uniform random points 20 %': _uniform(0.2),
+    'thinned to 1/5, then 5 % uniform random points': _thinned_noisy(0.2, 0.05),
     '20 stray points within 300 m': _added(lambda p, rng: p.mean(axis=0)
                                            + rng.uniform(-300.0, 300.0, (20, 3))),
 }
@@ -87,7 +104,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--maps', default='synthetic_00,synthetic_08',
                     help='comma-separated synthetic suite buildings')
     ap.add_argument('--seed', type=int, default=0, help='seed of the perturbations')
+    ap.add_argument('--only', default='', help='run the perturbations whose name holds this')
+    ap.add_argument('--config', default=None, help='parameters YAML (default: the defaults)')
+    ap.add_argument('--param', action='append', default=[], metavar='NAME=VALUE')
     args = ap.parse_args(argv)
+    params = _params(args)
     cases = {c.name: c for c in build_suite('synthetic')}
     print('| building | perturbation | points | rooms found / true | room errors | IoU mean gt '
           '| ARI |')
@@ -98,18 +119,18 @@ def main(argv: list[str] | None = None) -> int:
         scan = cases[name].load()
         original = scan.points.astype(np.float64)
         for label, perturb in PERTURBATIONS.items():
+            if args.only not in label:
+                continue
             rng = np.random.default_rng(args.seed)
-            cloud, scored = perturb(original, rng)
+            cloud, source = perturb(original, rng)
             try:
-                seg = segment_rooms(cloud)
+                seg = segment_rooms(cloud, params)
             except SegmentationError as err:
                 print(f'| {name} | {label} | {len(cloud)} | error: {err} | | | |')
                 continue
-            first = seg.labels[:len(original)] if len(cloud) > len(original) else seg.labels
-            points = original if len(cloud) >= len(original) else original[scored]
-            gt = scan.gt_labels if len(cloud) >= len(original) else scan.gt_labels[scored]
-            m = evaluate_points(points, first, scan.gt_raster, scan.origin, scan.cell,
-                                gt_labels=gt)
+            rows = source >= 0                    # scored where the points belong
+            m = evaluate_points(original[source[rows]], seg.labels[rows], scan.gt_raster,
+                                scan.origin, scan.cell, gt_labels=scan.gt_labels[source[rows]])
             print(f'| {name} | {label} | {len(cloud)} | {seg.n_rooms} / {m.n_gt_rooms} '
                   f'| {m.room_errors} | {m.iou_mean_gt:.1f} | {m.ari:.3f} |', flush=True)
     return 0

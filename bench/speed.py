@@ -1,10 +1,12 @@
 """Speed and memory of segment_rooms on simulated buildings of growing size.
 
 Usage: python bench/speed.py [--repeats 3] [--sizes 4,12,24] [--points-per-room 60000]
+           [--param NAME=VALUE]
 
 Each size is an office building with that many rooms along a corridor (half north, half south),
 ray-cast with the project's simulator. Prints a Markdown table: floor area, points, voxels,
-median wall time per stage over the repeats, and the peak resident memory.
+median wall time per stage over the repeats, and the peak resident memory. ``--param`` changes
+a parameter (e.g. ``noise_lone_share=0``: without the noise check of the voxelization).
 """
 
 import argparse
@@ -12,6 +14,7 @@ import statistics
 import time
 
 from room_segmentation.core import segment_rooms
+from room_segmentation.evaluation.commands import _params
 from room_segmentation.simulation import office_building, simulate
 
 
@@ -20,7 +23,10 @@ def main():
     ap.add_argument('--repeats', type=int, default=3)
     ap.add_argument('--sizes', default='4,12,24', help='rooms per building, comma separated')
     ap.add_argument('--points-per-room', type=int, default=60_000)
+    ap.add_argument('--config', default=None, help='parameters YAML (default: the defaults)')
+    ap.add_argument('--param', action='append', default=[], metavar='NAME=VALUE')
     args = ap.parse_args()
+    params = _params(args)
     rows = []
     stage_names = None
     for n_rooms in (int(v) for v in args.sizes.split(',')):
@@ -29,7 +35,7 @@ def main():
         runs = []
         for _ in range(args.repeats):
             t0 = time.perf_counter()
-            seg = segment_rooms(scan.points)
+            seg = segment_rooms(scan.points, params)
             runs.append((time.perf_counter() - t0, seg))
         stage_names = [s.name for s in runs[0][1].stages]
         med = {name: statistics.median(next(s.seconds for s in seg.stages if s.name == name)

@@ -88,6 +88,8 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     'max_voxels': Interval(int, 1000, None),
     'outlier_gap': Interval(float, 0.0, None),
     'outlier_min_fraction': Interval(float, 0.0, 1.0, closed_high=False),
+    'noise_lone_share': Interval(float, 0.0, 1.0),
+    'noise_min_density': Interval(float, 1.0, None),
     'storey': Interval(int, -1, 1000),
     'storey_min_height': Interval(float, 0.5, 20.0),
     'storey_min_share': Interval(float, 0.0, 1.0, closed_low=False),
@@ -180,6 +182,14 @@ class SegmentationParams:
     fewer than outlier_min_fraction of the points are outliers (label -1) [m]; 0 = keep all."""
     outlier_min_fraction: float = 0.01
     """Smallest share of the points a cluster needs to be kept (see outlier_gap)."""
+    noise_lone_share: float = 0.02
+    """The cloud holds uniform noise when at least this share of its busy voxels are lone (one
+    point, at most one busy voxel among the 26 around) and noise_min_density holds; its sparse
+    busy voxels in mid-air are then left out of the occupancy (core/noise.py; not in the
+    paper); 0 = off."""
+    noise_min_density: float = 5.0
+    """Least mean number of points per busy voxel of a cloud treated as noisy: sparser clouds
+    have lone voxels on their surfaces [points per voxel]."""
     storey: int = -1
     """Storey to segment, 0 = lowest; -1 = the cloud must be a single storey (a multi-storey
     cloud is refused with its floor heights, since §3.1 would join the storeys; the CLI and

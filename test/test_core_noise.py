@@ -1,0 +1,112 @@
+"""Uniform noise left out of the occupancy grid (core/noise.py)."""
+
+from core_fixtures import two_room_cloud
+import numpy as np
+import pytest
+from scipy import ndimage
+from sklearn.metrics import adjusted_rand_score
+
+from room_segmentation.core import SegmentationParams, segment_rooms
+from room_segmentation.core.noise import (
+    _box_sum,
+    noise_statistics,
+    noise_voxels,
+    voxel_counts,
+)
+from room_segmentation.core.voxel_grid import make_grid, voxel_indices
+from room_segmentation.simulation import office_building, simulate
+
+
+def test_box_sum_is_the_3x3x3_convolution():
+    rng = np.random.default_rng(0)
+    a = rng.integers(0, 256, (7, 5, 6)).astype(np.uint8)
+    expected = ndimage.convolve(a.astype(np.int64), np.ones((3, 3, 3), np.int64),
+                                mode='constant')
+    np.testing.assert_array_equal(_box_sum(a, np.uint16), expected)
+    busy = a > 200
+    np.testing.assert_array_equal(_box_sum(busy, np.uint8),
+                                  ndimage.convolve(busy.astype(int), np.ones((3, 3, 3), int),
+                                                   mode='constant'))
+
+
+def test_voxel_counts_and_statistics_against_brute_force():
+    rng = np.random.default_rng(1)
+    shape = (6, 5, 4)
+    point_voxel = rng.integers(0, int(np.prod(shape)), 40)
+    counts = voxel_counts(shape, point_voxel)
+    flat = np.zeros(int(np.prod(shape)), int)
+    for v in point_voxel:
+        flat[v] += 1
+    np.testing.assert_array_equal(counts.ravel(), flat)
+    share, mean_points = noise_statistics(counts, len(point_voxel))
+    lone = busy = 0
+    for i, j, k in np.ndindex(shape):
+        if counts[i, j, k] == 0:
+            continue
+        busy += 1
+        around = sum(counts[a, b, c] > 0
+                     for a in range(max(i - 1, 0), min(i + 2, shape[0]))
+                     for b in range(max(j - 1, 0), min(j + 2, shape[1]))
+                     for c in range(max(k - 1, 0), min(k + 2, shape[2]))
+                     if (a, b, c) != (i, j, k))
+        lone += counts[i, j, k] == 1 and around <= 1
+    assert share == pytest.approx(lone / busy)
+    assert mean_points == pytest.approx(40 / busy)
+    # counts saturate at 255 instead of wrapping
+    assert voxel_counts((2, 1, 1), np.zeros(300, np.int64))[0, 0, 0] == 255
+
+
+def _counts(points, grid):
+    return voxel_counts(grid.shape, voxel_indices(grid, points)), len(points)
+
+
+def test_uniform_noise_voxels_are_found_and_surface_voxels_kept():
+    surface, _ = two_room_cloud(seed=2)                  # about 25 points per busy voxel
+    rng = np.random.default_rng(2)
+    lo, hi = surface.min(axis=0), surface.max(axis=0)
+    noise = rng.uniform(lo, hi, (int(0.01 * len(surface)), 3))
+    cloud = np.vstack([surface, noise])
+    grid = make_grid(cloud, 0.18, 10**7)
+    clean_counts, n = _counts(surface, grid)
+    # the clean cloud keeps its occupancy: no lone voxels
+    assert not noise_voxels(clean_counts, n, 0.02, 5.0).any()
+    counts, n = _counts(cloud, grid)
+    drop = noise_voxels(counts, n, 0.02, 5.0)
+    # the noise voxels in mid-air (no surface voxel among the 26 around) go; those touching a
+    # surface may stay, where they thicken it by a voxel
+    mid_air = (counts > 0) & (_box_sum(clean_counts > 0, np.uint8) == 0)
+    assert mid_air.sum() > 50
+    assert drop[mid_air].mean() > 0.95
+    assert drop[clean_counts > 0].mean() < 0.01         # hardly any surface voxel does
+    # switched off by a share no cloud reaches
+    assert not noise_voxels(counts, n, 1.0, 5.0).any()
+
+
+def test_a_sparse_cloud_is_not_taken_for_noise():
+    # one point in twenty of the surfaces: lone voxels are sparse surface, not noise
+    surface, _ = two_room_cloud(seed=3)
+    rng = np.random.default_rng(3)
+    sparse = surface[rng.random(len(surface)) < 0.05]
+    grid = make_grid(sparse, 0.18, 10**7)
+    counts, n = _counts(sparse, grid)
+    share, mean_points = noise_statistics(counts, n)
+    assert mean_points < 5.0
+    assert not noise_voxels(counts, n, 0.02, 5.0).any()
+
+
+@pytest.mark.slow
+def test_uniform_noise_does_not_add_rooms():
+    # three rooms and a corridor; 5 % of the points added uniformly in the bounding box
+    layout = office_building(seed=1, n_north=2, n_south=1)
+    scan = simulate(layout, seed=0, n_points=150_000)
+    rng = np.random.default_rng(0)
+    lo, hi = scan.points.min(axis=0), scan.points.max(axis=0)
+    cloud = np.vstack([scan.points, rng.uniform(lo, hi, (len(scan.points) // 20, 3))])
+    inside = scan.gt_labels >= 0
+    seg = segment_rooms(cloud)
+    assert seg.n_rooms == 4
+    labels = seg.labels[:len(scan.points)]
+    assert adjusted_rand_score(scan.gt_labels[inside], labels[inside]) >= 0.8
+    # without the filter the noise makes pockets and pieces of rooms
+    raw = segment_rooms(cloud, SegmentationParams(noise_lone_share=0.0))
+    assert raw.n_rooms > 8
