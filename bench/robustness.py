@@ -2,7 +2,7 @@
 """Quality of segment_rooms on perturbed copies of simulated buildings (a table for docs/).
 
     .venv/bin/python bench/robustness.py [--maps synthetic_00,synthetic_08] [--seed 0]
-        [--only TEXT] [--param NAME=VALUE]
+        [--only TEXT] [--param NAME=VALUE] [--points N]
 
 Each building of the synthetic suite (seeded ray-cast scan with ground truth) is segmented as
 it is and after one perturbation at a time: a georeferenced frame, a turn about z, a tilt,
@@ -10,7 +10,8 @@ Gaussian range noise, thinning, uniform random points in the bounding box, stray
 away. The figures are those of the benchmark (docs/evaluation.md), computed on the original
 points, so a perturbation that moves points is judged where the points belong; added points are
 not scored. Default parameters unless ``--param`` changes one (e.g. ``noise_lone_share=0``, the
-run without the noise filter); ``--only`` keeps the perturbations whose name holds the text.
+run without the noise filter); ``--only`` keeps the perturbations whose name holds the text;
+``--points`` scans the buildings with that many points instead of the suite's 300 000.
 One run each (the quality figures are deterministic; no time is measured).
 """
 
@@ -107,9 +108,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--only', default='', help='run the perturbations whose name holds this')
     ap.add_argument('--config', default=None, help='parameters YAML (default: the defaults)')
     ap.add_argument('--param', action='append', default=[], metavar='NAME=VALUE')
+    ap.add_argument('--points', type=int, default=300_000, help='points per building scan')
     args = ap.parse_args(argv)
     params = _params(args)
-    cases = {c.name: c for c in build_suite('synthetic')}
+    cases = {c.name: c for c in build_suite('synthetic', n_points=args.points)}
     print('| building | perturbation | points | rooms found / true | room errors | IoU mean gt '
           '| ARI |')
     print('|---|---|---|---|---|---|---|')

@@ -19,7 +19,7 @@ room_segmentation_node:
     max_voxels: 200000000  # Largest voxel grid accepted (a guard against a stray far-away point) [voxels].
     outlier_gap: 2.0  # Point clusters separated from the rest by at least this much empty space and holding fewer than outlier_min_fraction of the points are outliers (label -1) [m]; 0 = keep all.
     outlier_min_fraction: 0.01  # Smallest share of the points a cluster needs to be kept (see outlier_gap).
-    noise_lone_share: 0.02  # The cloud holds uniform noise when at least this share of its busy voxels are lone (one point, at most one busy voxel among the 26 around) and noise_min_density holds; its sparse busy voxels in mid-air are then left out of the occupancy (core/noise.py; not in the paper); 0 = off.
+    noise_lone_share: 0.02  # The cloud holds uniform noise when at least this share of its busy voxels are lone (one point, at most one busy voxel among the 26 around) and noise_min_density holds (looked at again on cells of half and a quarter of a voxel when it does not); the points of its sparse cells in mid-air are then left out of the occupancy (core/noise.py; not in the paper); 0 = off.
     noise_min_density: 5.0  # Least mean number of points per busy voxel of a cloud treated as noisy: sparser clouds have lone voxels on their surfaces [points per voxel].
     storey: -1  # Storey to segment, 0 = lowest; -1 = the cloud must be a single storey (a multi-storey cloud is refused with its floor heights, since §3.1 would join the storeys; the CLI and segment_storeys then segment every storey alone).
     storey_min_height: 1.8  # Least floor-to-ceiling clear height of a storey [m].

@@ -9,9 +9,10 @@ from sklearn.metrics import adjusted_rand_score
 from room_segmentation.core import SegmentationParams, segment_rooms
 from room_segmentation.core.noise import (
     _box_sum,
+    cell_counts,
+    noise_cells,
+    noise_points,
     noise_statistics,
-    noise_voxels,
-    voxel_counts,
 )
 from room_segmentation.core.voxel_grid import make_grid, voxel_indices
 from room_segmentation.simulation import office_building, simulate
@@ -29,11 +30,11 @@ def test_box_sum_is_the_3x3x3_convolution():
                                                    mode='constant'))
 
 
-def test_voxel_counts_and_statistics_against_brute_force():
+def test_cell_counts_and_statistics_against_brute_force():
     rng = np.random.default_rng(1)
     shape = (6, 5, 4)
     point_voxel = rng.integers(0, int(np.prod(shape)), 40)
-    counts = voxel_counts(shape, point_voxel)
+    counts = cell_counts(shape, point_voxel)
     flat = np.zeros(int(np.prod(shape)), int)
     for v in point_voxel:
         flat[v] += 1
@@ -52,15 +53,16 @@ def test_voxel_counts_and_statistics_against_brute_force():
         lone += counts[i, j, k] == 1 and around <= 1
     assert share == pytest.approx(lone / busy)
     assert mean_points == pytest.approx(40 / busy)
-    # counts saturate at 255 instead of wrapping
-    assert voxel_counts((2, 1, 1), np.zeros(300, np.int64))[0, 0, 0] == 255
+    # counts saturate at 255 instead of wrapping, and counting in chunks changes nothing
+    assert cell_counts((2, 1, 1), np.zeros(300, np.int64))[0, 0, 0] == 255
+    np.testing.assert_array_equal(cell_counts(shape, point_voxel, chunk=7), counts)
 
 
 def _counts(points, grid):
-    return voxel_counts(grid.shape, voxel_indices(grid, points)), len(points)
+    return cell_counts(grid.shape, voxel_indices(grid, points)), len(points)
 
 
-def test_uniform_noise_voxels_are_found_and_surface_voxels_kept():
+def test_uniform_noise_cells_are_found_and_surface_voxels_kept():
     surface, _ = two_room_cloud(seed=2)                  # about 25 points per busy voxel
     rng = np.random.default_rng(2)
     lo, hi = surface.min(axis=0), surface.max(axis=0)
@@ -69,9 +71,9 @@ def test_uniform_noise_voxels_are_found_and_surface_voxels_kept():
     grid = make_grid(cloud, 0.18, 10**7)
     clean_counts, n = _counts(surface, grid)
     # the clean cloud keeps its occupancy: no lone voxels
-    assert not noise_voxels(clean_counts, n, 0.02, 5.0).any()
+    assert not noise_cells(clean_counts, n, 0.02, 5.0).any()
     counts, n = _counts(cloud, grid)
-    drop = noise_voxels(counts, n, 0.02, 5.0)
+    drop = noise_cells(counts, n, 0.02, 5.0)
     # the noise voxels in mid-air (no surface voxel among the 26 around) go; those touching a
     # surface may stay, where they thicken it by a voxel
     mid_air = (counts > 0) & (_box_sum(clean_counts > 0, np.uint8) == 0)
@@ -79,7 +81,7 @@ def test_uniform_noise_voxels_are_found_and_surface_voxels_kept():
     assert drop[mid_air].mean() > 0.95
     assert drop[clean_counts > 0].mean() < 0.01         # hardly any surface voxel does
     # switched off by a share no cloud reaches
-    assert not noise_voxels(counts, n, 1.0, 5.0).any()
+    assert not noise_cells(counts, n, 1.0, 5.0).any()
 
 
 def test_a_sparse_cloud_is_not_taken_for_noise():
@@ -91,7 +93,28 @@ def test_a_sparse_cloud_is_not_taken_for_noise():
     counts, n = _counts(sparse, grid)
     share, mean_points = noise_statistics(counts, n)
     assert mean_points < 5.0
-    assert not noise_voxels(counts, n, 0.02, 5.0).any()
+    assert not noise_cells(counts, n, 0.02, 5.0).any()
+
+
+def test_dense_noise_is_found_on_half_voxels():
+    # a dense scan (about 40 points per busy voxel) with 2 % uniform points: the noise voxels
+    # touch each other, so few are lone at the voxel size; on cells of half a voxel they are
+    surface, _ = two_room_cloud(seed=4, step=0.02)
+    rng = np.random.default_rng(4)
+    noise = rng.uniform(surface.min(axis=0), surface.max(axis=0), (len(surface) // 50, 3))
+    cloud = np.vstack([surface, noise])
+    grid = make_grid(cloud, 0.18, 10**7)
+    point_voxel = voxel_indices(grid, cloud)
+    share, mean_points = noise_statistics(cell_counts(grid.shape, point_voxel), len(cloud))
+    assert share < 0.02 and mean_points > 20
+    noisy, cell = noise_points(cloud, grid.origin, 0.18, grid.shape, point_voxel, 0.02, 5.0)
+    assert cell == pytest.approx(0.09)
+    assert noisy[len(surface):].mean() > 0.6              # the rest touch a surface
+    assert noisy[:len(surface)].mean() < 0.001
+    # the clean scan is left alone at both sizes
+    clean_voxel = voxel_indices(grid, surface)
+    clean, cell = noise_points(surface, grid.origin, 0.18, grid.shape, clean_voxel, 0.02, 5.0)
+    assert not clean.any() and cell == 0.0
 
 
 @pytest.mark.slow

@@ -7,21 +7,30 @@ meet busy voxels: pockets of the outside become interior and segments of their o
 noise voxels inside the building cut rooms. With 5 % of uniform random points a six-room
 building came out in 18 and 33 segments (docs/evaluation.md, "Robustness").
 
-A noise point falls alone into its voxel, with at most one other busy voxel among the 26 around
-it: a *lone voxel*. A sampled surface makes few of them: the 68 benchmark scans, dense and clean,
+A noise point falls alone into its cell, with at most one other busy cell among the 26 around
+it: a *lone cell*. A sampled surface makes few of them: the 68 benchmark scans, dense and clean,
 have 0.0-1.0 % of their busy voxels lone. The thinned scans have more (one point in twenty: 5-11
-%), because their surfaces hold one or two points per voxel, which the share of lone voxels
-alone cannot tell from noise. So the cloud is taken for noisy when
+%), because their surfaces hold one or two points per voxel, which the share of lone cells
+alone cannot tell from noise. So a cloud is taken for noisy, on a grid of cubic cells, when
 
-* at least ``lone_share`` of its busy voxels are lone, and
-* its busy voxels hold at least ``min_density`` points on average (the surfaces are sampled
-  densely enough that a lone voxel is not a sparse stretch of surface).
+* at least ``lone_share`` of its busy cells are lone, and
+* its busy cells hold at least ``min_density`` points on average (the surfaces are sampled
+  densely enough that a lone cell is not a sparse stretch of surface).
 
-Then every busy voxel holding at most ``SPARSE_MAX_POINTS`` points whose 26 neighbours hold
-fewer than ``SPARSE_NEIGHBOUR_FACTOR`` times that average is left out of the occupancy: a voxel
-of a densely sampled surface has several densely filled neighbours, a noise voxel in mid-air
-has none. Clouds that are not noisy keep their occupancy exactly, so the filter changes nothing
-on the benchmark's scans.
+Then every busy cell holding at most ``SPARSE_MAX_POINTS`` points whose 26 neighbours hold fewer
+than ``SPARSE_NEIGHBOUR_FACTOR`` times that average is noise: a cell of a densely sampled
+surface has several densely filled neighbours, a noise cell in mid-air has none.
+
+The cells are the voxels first. When the noise is dense enough that its voxels touch (about one
+noise point per three voxels: 1 % of the points of a 28.8 M-point scan), few of them are lone;
+a cloud that is not noisy at the voxel size, but whose voxels are often sparse (at least
+``FINER_MIN_SPARSE_SHARE`` of them hold a point or two), is looked at again on cells of half the
+voxel size, where the noise is eight times sparser and a dense scan's surfaces still dense, and
+then on cells of a quarter (:func:`noise_points`), as long as the busy cells hold at least
+``min_density`` points on average. A sparse stretch of surface falls apart into lone cells as
+the cells shrink, so the share of lone cells asked for grows with the cell's face: four times
+``lone_share`` on half voxels, sixteen times on quarters. Clouds that are not noisy at any of
+these sizes keep their occupancy exactly, so the step changes nothing on the benchmark's scans.
 """
 
 from __future__ import annotations
@@ -29,14 +38,21 @@ from __future__ import annotations
 import numpy as np
 
 SPARSE_MAX_POINTS = 2
-"""A busy voxel with more points than this is never left out as noise."""
+"""A busy cell with more points than this is never taken for noise."""
 SPARSE_NEIGHBOUR_FACTOR = 2.0
-"""A sparse voxel is noise when its 26 neighbours hold fewer than this many times the mean
-number of points per busy voxel."""
+"""A sparse cell is noise when its 26 neighbours hold fewer than this many times the mean
+number of points per busy cell."""
+FINER_MIN_SPARSE_SHARE = 0.1
+"""The finer cells are looked at only when at least this share of the busy voxels hold at most
+``SPARSE_MAX_POINTS`` points: noise dense enough that its voxels touch fills many voxels with a
+point or two (19-77 % of the busy voxels in the dense noisy scans measured), a clean dense scan
+few (3.5-6.3 %), so the finer looks cost it nothing."""
+MAX_FINE_CELLS = 1 << 26
+"""Largest grid of finer cells looked at (a byte each, and twice that for the sums)."""
 
 
 def _box_sum(a: np.ndarray, dtype) -> np.ndarray:
-    """Sum of ``a`` over the 3 x 3 x 3 block around each voxel (zero outside the grid).
+    """Sum of ``a`` over the 3 x 3 x 3 block around each cell (zero outside the grid).
 
     Three passes of a 3-tap sum along each axis, in ``dtype`` (which must hold 27 * a.max()).
 
@@ -50,87 +66,168 @@ def _box_sum(a: np.ndarray, dtype) -> np.ndarray:
     """
     out = a.astype(dtype)
     for axis in range(3):
-        pad = [(0, 0)] * 3
-        pad[axis] = (1, 1)
-        p = np.pad(out, pad)
-        n = out.shape[axis]
-        take = [slice(None)] * 3
-        acc = None
-        for k in range(3):
-            take[axis] = slice(k, k + n)
-            acc = p[tuple(take)].copy() if acc is None else acc + p[tuple(take)]
+        acc = out.copy()
+        lo = [slice(None)] * 3
+        hi = [slice(None)] * 3
+        lo[axis], hi[axis] = slice(None, -1), slice(1, None)
+        acc[tuple(hi)] += out[tuple(lo)]
+        acc[tuple(lo)] += out[tuple(hi)]
         out = acc
     return out
 
 
-def voxel_counts(shape: tuple[int, int, int], point_voxel: np.ndarray) -> np.ndarray:
-    """Points per voxel, clipped to 255.
+def cell_counts(shape: tuple[int, int, int], cell_of_point: np.ndarray,
+                chunk: int = 1 << 24) -> np.ndarray:
+    """Points per cell, clipped to 255.
 
     Parameters
     ----------
     shape : tuple of 3 int
         Grid shape (nx, ny, nz).
-    point_voxel : (N,) int64 ndarray
-        Linear (C-order) voxel index per point.
+    cell_of_point : (N,) int64 ndarray
+        Linear (C-order) cell index per point.
+    chunk : int
+        Cells counted at a time (bounds the int64 temporary of ``np.bincount``).
 
     Returns
     -------
     (nx, ny, nz) uint8 ndarray
     """
-    counts = np.bincount(point_voxel, minlength=int(np.prod(shape)))
-    return np.minimum(counts, 255).astype(np.uint8).reshape(shape)
+    n = int(np.prod(shape))
+    if n <= chunk:
+        return np.minimum(np.bincount(cell_of_point, minlength=n), 255).astype(
+            np.uint8).reshape(shape)
+    counts = np.empty(n, dtype=np.uint8)
+    for lo in range(0, n, chunk):
+        hi = min(lo + chunk, n)
+        inside = cell_of_point[(cell_of_point >= lo) & (cell_of_point < hi)] - lo
+        counts[lo:hi] = np.minimum(np.bincount(inside, minlength=hi - lo), 255)
+    return counts.reshape(shape)
 
 
 def noise_statistics(counts: np.ndarray, n_points: int) -> tuple[float, float]:
-    """Share of lone busy voxels and mean points per busy voxel of a grid (module docstring).
+    """Share of lone busy cells and mean points per busy cell of a grid (module docstring).
 
     Parameters
     ----------
     counts : (nx, ny, nz) uint8 ndarray
-        Points per voxel (:func:`voxel_counts`).
+        Points per cell (:func:`cell_counts`).
     n_points : int
         Points in the grid (the counts are clipped, the mean is not).
 
     Returns
     -------
     lone_share : float
-        Share of the busy voxels that hold one point and have at most one busy voxel among the
+        Share of the busy cells that hold one point and have at most one busy cell among the
         26 around them.
     mean_points : float
-        Mean points per busy voxel.
+        Mean points per busy cell.
     """
     busy = counts > 0
     n_busy = int(np.count_nonzero(busy))
     if n_busy == 0:
         return 0.0, 0.0
-    neighbours = _box_sum(busy, np.uint8)       # includes the voxel itself
+    neighbours = _box_sum(busy, np.uint8)       # includes the cell itself
     lone = (counts == 1) & (neighbours <= 2)
     return float(np.count_nonzero(lone)) / n_busy, n_points / n_busy
 
 
-def noise_voxels(counts: np.ndarray, n_points: int, lone_share: float,
-                 min_density: float) -> np.ndarray:
-    """Busy voxels taken for uniform noise; none unless the cloud is noisy (module docstring).
+def noise_cells(counts: np.ndarray, n_points: int, lone_share: float,
+                min_density: float) -> np.ndarray:
+    """Busy cells taken for uniform noise; none unless the grid is noisy (module docstring).
 
     Parameters
     ----------
     counts : (nx, ny, nz) uint8 ndarray
-        Points per voxel (:func:`voxel_counts`).
+        Points per cell (:func:`cell_counts`).
     n_points : int
         Points in the grid.
     lone_share : float
-        Least share of lone busy voxels of a noisy cloud, in (0, 1].
-    min_density : float [points per busy voxel]
-        Least mean number of points per busy voxel of a noisy cloud.
+        Least share of lone busy cells of a noisy grid, in (0, 1].
+    min_density : float [points per busy cell]
+        Least mean number of points per busy cell of a noisy grid.
 
     Returns
     -------
     (nx, ny, nz) bool ndarray
-        True for the busy voxels to leave out of the occupancy.
+        True for the busy cells whose points are noise.
     """
     share, mean_points = noise_statistics(counts, n_points)
     if share < lone_share or mean_points < min_density:
         return np.zeros(counts.shape, dtype=bool)
+    return _sparse_in_mid_air(counts, mean_points)
+
+
+def _sparse_in_mid_air(counts: np.ndarray, mean_points: float) -> np.ndarray:
+    """Busy cells of at most SPARSE_MAX_POINTS points with a sparse neighbourhood (bool)."""
     around = _box_sum(counts, np.uint16) - counts
     return ((counts > 0) & (counts <= SPARSE_MAX_POINTS)
             & (around < SPARSE_NEIGHBOUR_FACTOR * mean_points))
+
+
+def noise_points(points: np.ndarray, origin: np.ndarray, voxel_size: float,
+                 shape: tuple[int, int, int], point_voxel: np.ndarray, lone_share: float,
+                 min_density: float) -> tuple[np.ndarray, float]:
+    """Which points are uniform noise, looked for on voxels, then on halves and quarters.
+
+    The cells of edge ``voxel_size / k``, k = 1, 2, 4, are tried in turn, each finer one while
+    the busy cells of the last hold at least ``min_density`` points on average and the grid has
+    at most :data:`MAX_FINE_CELLS` cells, and only when at least
+    :data:`FINER_MIN_SPARSE_SHARE` of the busy voxels are sparse; the first on which the cloud
+    is noisy decides. On the cells of edge ``voxel_size / k`` the share of lone cells asked for
+    is ``k**2 * lone_share``.
+
+    Parameters
+    ----------
+    points : (N, 3) float ndarray [m]
+    origin : (3,) float ndarray [m]
+        Corner of the voxel grid.
+    voxel_size : float [m]
+    shape : tuple of 3 int
+        Voxel grid shape.
+    point_voxel : (N,) int64 ndarray
+        Linear voxel index per point.
+    lone_share, min_density : float
+        See :func:`noise_cells`.
+
+    Returns
+    -------
+    noise : (N,) bool ndarray
+        True for the points of noise cells; all False when the cloud is not noisy.
+    cell : float [m]
+        Edge of the cells on which the noise was found (0 when none was).
+    """
+    from .voxel_grid import cell_keys
+
+    n = len(points)
+    none = np.zeros(n, dtype=bool), 0.0
+    counts = cell_counts(shape, point_voxel)
+    share, mean_points = noise_statistics(counts, n)
+    if mean_points < min_density:
+        return none
+    if share >= lone_share:
+        noisy = _sparse_in_mid_air(counts, mean_points)
+        return noisy.ravel()[point_voxel], voxel_size
+    busy = counts > 0
+    sparse_share = np.count_nonzero(busy & (counts <= SPARSE_MAX_POINTS)) / np.count_nonzero(busy)
+    del counts, busy
+    if sparse_share < FINER_MIN_SPARSE_SHARE:
+        return none
+    for k in (2, 4):
+        fine = tuple(k * int(d) for d in shape)
+        if int(np.prod(fine)) > MAX_FINE_CELLS:
+            break
+        key = cell_keys(points, origin, voxel_size / k, fine)
+        counts = cell_counts(fine, key)
+        share, mean_points = noise_statistics(counts, n)
+        # a busy cell holds at least one busy cell of half its edge, so the finer grid's mean
+        # is at most this one's: below min_density, no finer grid can be noisy either
+        if mean_points < min_density:
+            break
+        # a sparse surface falls apart into lone cells as the cells shrink: its share of lone
+        # cells grows about as the cell's face shrinks (clean scans: up to 1.0 % of the voxels,
+        # up to 4.8 % of the half voxels), so the share asked for grows as k**2
+        if share >= min(1.0, lone_share * k * k):
+            noisy = _sparse_in_mid_air(counts, mean_points)
+            return noisy.ravel()[key], voxel_size / k
+    return none

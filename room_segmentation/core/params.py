@@ -184,9 +184,10 @@ class SegmentationParams:
     """Smallest share of the points a cluster needs to be kept (see outlier_gap)."""
     noise_lone_share: float = 0.02
     """The cloud holds uniform noise when at least this share of its busy voxels are lone (one
-    point, at most one busy voxel among the 26 around) and noise_min_density holds; its sparse
-    busy voxels in mid-air are then left out of the occupancy (core/noise.py; not in the
-    paper); 0 = off."""
+    point, at most one busy voxel among the 26 around) and noise_min_density holds (looked at
+    again on cells of half and a quarter of a voxel when it does not); the points
+    of its sparse cells in mid-air are then left out of the occupancy (core/noise.py; not in
+    the paper); 0 = off."""
     noise_min_density: float = 5.0
     """Least mean number of points per busy voxel of a cloud treated as noisy: sparser clouds
     have lone voxels on their surfaces [points per voxel]."""

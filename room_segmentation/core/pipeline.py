@@ -123,7 +123,7 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
             raise SegmentationError('the cloud is flat: it spans fewer than 3 voxels along '
                                     'some axis, so no room volume can be enclosed')
         point_voxel = voxel_grid.voxel_indices(grid, pts)
-        occupied = _occupancy(grid, point_voxel, params, progress)
+        occupied = _occupancy(grid, pts, point_voxel, params, progress)
         found = storeys.find_storeys(pts, occupied, float(grid.origin[2]), s,
                                      params.storey_min_height, params.storey_min_share)
         if found.count > 1 or params.storey > 0:
@@ -314,23 +314,21 @@ def _one_storey(pts, keep, found, params):
     grid = voxel_grid.make_grid(pts, params.voxel_size, params.max_voxels,
                                  params.grid_phase)
     point_voxel = voxel_grid.voxel_indices(grid, pts)
-    return pts, keep, grid, point_voxel, _occupancy(grid, point_voxel, params, None)
+    return pts, keep, grid, point_voxel, _occupancy(grid, pts, point_voxel, params, None)
 
 
-def _occupancy(grid, point_voxel, params, progress):
-    """Busy voxels of §3.1, without the voxels of uniform noise (core/noise.py)."""
-    occupied = voxel_grid.occupancy(grid, point_voxel)
+def _occupancy(grid, pts, point_voxel, params, progress):
+    """Busy voxels of §3.1, without the points of uniform noise (core/noise.py)."""
     if params.noise_lone_share <= 0:
-        return occupied
-    counts = noise.voxel_counts(grid.shape, point_voxel)
-    drop = noise.noise_voxels(counts, len(point_voxel), params.noise_lone_share,
-                              params.noise_min_density)
-    if drop.any():
-        occupied &= ~drop
-        if progress is not None:
-            progress(f'uniform noise: {int(drop.sum())} sparse busy voxels in mid-air are left '
-                     f'out of the occupancy')
-    return occupied
+        return voxel_grid.occupancy(grid, point_voxel)
+    noisy, cell = noise.noise_points(pts, grid.origin, grid.voxel_size, grid.shape, point_voxel,
+                                     params.noise_lone_share, params.noise_min_density)
+    if not noisy.any():
+        return voxel_grid.occupancy(grid, point_voxel)
+    if progress is not None:
+        progress(f'uniform noise: {int(noisy.sum())} points in sparse cells of {cell:.2f} m in '
+                 f'mid-air are left out of the occupancy')
+    return voxel_grid.occupancy(grid, point_voxel[~noisy])
 
 
 def _superpixel_visibility(busy, grid, cells, top_z, superpixel, cell_pf, params, rng):
