@@ -85,15 +85,18 @@ def test_uniform_noise_cells_are_found_and_surface_voxels_kept():
 
 
 def test_a_sparse_cloud_is_not_taken_for_noise():
-    # one point in twenty of the surfaces: lone voxels are sparse surface, not noise
+    # one point in thirty of the surfaces: lone voxels are sparse surface, not noise
     surface, _ = two_room_cloud(seed=3)
     rng = np.random.default_rng(3)
-    sparse = surface[rng.random(len(surface)) < 0.05]
+    sparse = surface[rng.random(len(surface)) < 1 / 30]
     grid = make_grid(sparse, 0.18, 10**7)
     counts, n = _counts(sparse, grid)
     share, mean_points = noise_statistics(counts, n)
-    assert mean_points < 5.0
+    assert share > 0.02 and mean_points < 5.0         # lone voxels, but a sparse cloud
     assert not noise_cells(counts, n, 0.02, 5.0).any()
+    noisy, cell = noise_points(sparse, grid.origin, 0.18, grid.shape,
+                               voxel_indices(grid, sparse), 0.02, 5.0)
+    assert not noisy.any() and cell == 0.0
 
 
 def test_dense_noise_is_found_on_half_voxels():
@@ -111,7 +114,7 @@ def test_dense_noise_is_found_on_half_voxels():
     assert cell == pytest.approx(0.09)
     assert noisy[len(surface):].mean() > 0.6              # the rest touch a surface
     assert noisy[:len(surface)].mean() < 0.001
-    # the clean scan is left alone at both sizes
+    # the clean scan is left alone
     clean_voxel = voxel_indices(grid, surface)
     clean, cell = noise_points(surface, grid.origin, 0.18, grid.shape, clean_voxel, 0.02, 5.0)
     assert not clean.any() and cell == 0.0
