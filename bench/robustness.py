@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Quality of segment_rooms on perturbed copies of simulated buildings (a table for docs/).
 
-    .venv/bin/python bench/robustness.py [--maps synthetic_00,synthetic_08] [--seed 0]
+    .venv/bin/python bench/robustness.py [--suite synthetic] [--maps synthetic_00,synthetic_08]
+        [--seed 0] [--data DIR]
         [--only TEXT] [--param NAME=VALUE] [--points N]
 
 Each building of the synthetic suite (seeded ray-cast scan with ground truth) is segmented as
@@ -11,7 +12,8 @@ away. The figures are those of the benchmark (docs/evaluation.md), computed on t
 points, so a perturbation that moves points is judged where the points belong; added points are
 not scored. Default parameters unless ``--param`` changes one (e.g. ``noise_lone_share=0``, the
 run without the noise filter); ``--only`` keeps the perturbations whose name holds the text;
-``--points`` scans the buildings with that many points instead of the suite's 300 000.
+``--points`` scans the synthetic buildings with that many points instead of the suite's 300 000;
+``--suite rose2`` or ``ipa`` perturbs the scans of the extruded maps instead.
 One run each (the quality figures are deterministic; no time is measured).
 """
 
@@ -102,8 +104,10 @@ PERTURBATIONS: dict[str, Perturbation] = {
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--suite', default='synthetic', choices=('synthetic', 'ipa', 'rose2'))
     ap.add_argument('--maps', default='synthetic_00,synthetic_08',
-                    help='comma-separated synthetic suite buildings')
+                    help='comma-separated buildings of the suite')
+    ap.add_argument('--data', default=None, help='shared data folder (ipa, rose2)')
     ap.add_argument('--seed', type=int, default=0, help='seed of the perturbations')
     ap.add_argument('--only', default='', help='run the perturbations whose name holds this')
     ap.add_argument('--config', default=None, help='parameters YAML (default: the defaults)')
@@ -111,13 +115,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--points', type=int, default=300_000, help='points per building scan')
     args = ap.parse_args(argv)
     params = _params(args)
-    cases = {c.name: c for c in build_suite('synthetic', n_points=args.points)}
+    cases = {c.name: c for c in build_suite(args.suite, data=args.data, n_points=args.points)}
     print('| building | perturbation | points | rooms found / true | room errors | IoU mean gt '
           '| ARI |')
     print('|---|---|---|---|---|---|---|')
     for name in args.maps.split(','):
         if name not in cases:
-            ap.error(f'unknown building {name!r}; the synthetic suite has {", ".join(cases)}')
+            ap.error(f'unknown building {name!r}; the {args.suite} suite has '
+                     f'{", ".join(cases)}')
         scan = cases[name].load()
         original = scan.points.astype(np.float64)
         for label, perturb in PERTURBATIONS.items():

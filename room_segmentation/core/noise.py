@@ -18,8 +18,13 @@ alone cannot tell from noise. So a cloud is taken for noisy, on a grid of cubic 
   densely enough that a lone cell is not a sparse stretch of surface).
 
 Then every busy cell holding at most ``SPARSE_MAX_POINTS`` points whose 26 neighbours hold fewer
-than ``SPARSE_NEIGHBOUR_FACTOR`` times that average is noise: a cell of a densely sampled
-surface has several densely filled neighbours, a noise cell in mid-air has none.
+than ``SPARSE_NEIGHBOUR_FACTOR * min_density`` points is noise: a cell of a surface continues in
+at least two busy neighbours along it, which in a cloud this dense hold about ``min_density``
+points each or more, while a noise cell in mid-air has none. (A first version asked for fewer
+than twice the cloud's own mean instead: in the extruded ROSE2 maps, whose walls are sparse in
+a cloud of 11-14 points per busy voxel, that took the walls with the noise and lost 8-24 points
+of IoU at 0.5-2 % of noise. Asking for only one busy neighbour at most kept those walls but left
+most of the noise of the dense scans.)
 
 The cells are the voxels first. When the noise is dense enough that its voxels touch (about one
 noise point per three voxels: 1 % of the points of a 28.8 M-point scan), few of them are lone;
@@ -40,8 +45,8 @@ import numpy as np
 SPARSE_MAX_POINTS = 2
 """A busy cell with more points than this is never taken for noise."""
 SPARSE_NEIGHBOUR_FACTOR = 2.0
-"""A sparse cell is noise when its 26 neighbours hold fewer than this many times the mean
-number of points per busy cell."""
+"""A sparse cell is noise when its 26 neighbours hold fewer than this many times
+``min_density`` points."""
 FINER_MIN_SPARSE_SHARE = 0.1
 """The finer cells are looked at only when at least this share of the busy voxels hold at most
 ``SPARSE_MAX_POINTS`` points: noise dense enough that its voxels touch fills many voxels with a
@@ -155,14 +160,14 @@ def noise_cells(counts: np.ndarray, n_points: int, lone_share: float,
     share, mean_points = noise_statistics(counts, n_points)
     if share < lone_share or mean_points < min_density:
         return np.zeros(counts.shape, dtype=bool)
-    return _sparse_in_mid_air(counts, mean_points)
+    return _sparse_in_mid_air(counts, min_density)
 
 
-def _sparse_in_mid_air(counts: np.ndarray, mean_points: float) -> np.ndarray:
-    """Busy cells of at most SPARSE_MAX_POINTS points with a sparse neighbourhood (bool)."""
+def _sparse_in_mid_air(counts: np.ndarray, min_density: float) -> np.ndarray:
+    """Busy cells of at most SPARSE_MAX_POINTS points whose neighbours hold few points (bool)."""
     around = _box_sum(counts, np.uint16) - counts
     return ((counts > 0) & (counts <= SPARSE_MAX_POINTS)
-            & (around < SPARSE_NEIGHBOUR_FACTOR * mean_points))
+            & (around < SPARSE_NEIGHBOUR_FACTOR * min_density))
 
 
 def noise_points(points: np.ndarray, origin: np.ndarray, voxel_size: float,
@@ -206,7 +211,7 @@ def noise_points(points: np.ndarray, origin: np.ndarray, voxel_size: float,
     if mean_points < min_density:
         return none
     if share >= lone_share:
-        noisy = _sparse_in_mid_air(counts, mean_points)
+        noisy = _sparse_in_mid_air(counts, min_density)
         return noisy.ravel()[point_voxel], voxel_size
     busy = counts > 0
     sparse_share = np.count_nonzero(busy & (counts <= SPARSE_MAX_POINTS)) / np.count_nonzero(busy)
@@ -228,6 +233,6 @@ def noise_points(points: np.ndarray, origin: np.ndarray, voxel_size: float,
         # cells grows about as the cell's face shrinks (clean scans: up to 1.0 % of the voxels,
         # up to 4.8 % of the half voxels), so the share asked for grows as k**2
         if share >= min(1.0, lone_share * k * k):
-            noisy = _sparse_in_mid_air(counts, mean_points)
+            noisy = _sparse_in_mid_air(counts, min_density)
             return noisy.ravel()[key], voxel_size / k
     return none
