@@ -157,10 +157,17 @@ def noise_cells(counts: np.ndarray, n_points: int, lone_share: float,
     (nx, ny, nz) bool ndarray
         True for the busy cells whose points are noise.
     """
+    noisy, _ = _noise_test(counts, n_points, lone_share, min_density)
+    return np.zeros(counts.shape, dtype=bool) if noisy is None else noisy
+
+
+def _noise_test(counts: np.ndarray, n_points: int, lone_share: float,
+                min_density: float) -> tuple[np.ndarray | None, float]:
+    """The noise cells of a noisy grid (None for a grid that is not) and its mean points."""
     share, mean_points = noise_statistics(counts, n_points)
     if share < lone_share or mean_points < min_density:
-        return np.zeros(counts.shape, dtype=bool)
-    return _sparse_in_mid_air(counts, min_density)
+        return None, mean_points
+    return _sparse_in_mid_air(counts, min_density), mean_points
 
 
 def _sparse_in_mid_air(counts: np.ndarray, min_density: float) -> np.ndarray:
@@ -172,7 +179,8 @@ def _sparse_in_mid_air(counts: np.ndarray, min_density: float) -> np.ndarray:
 
 def noise_points(points: np.ndarray, origin: np.ndarray, voxel_size: float,
                  shape: tuple[int, int, int], point_voxel: np.ndarray, lone_share: float,
-                 min_density: float) -> tuple[np.ndarray, float]:
+                 min_density: float,
+                 counts: np.ndarray | None = None) -> tuple[np.ndarray, float]:
     """Which points are uniform noise, looked for on voxels, then on halves and quarters.
 
     The cells of edge ``voxel_size / k``, k = 1, 2, 4, are tried in turn, each finer one while
@@ -194,6 +202,8 @@ def noise_points(points: np.ndarray, origin: np.ndarray, voxel_size: float,
         Linear voxel index per point.
     lone_share, min_density : float
         See :func:`noise_cells`.
+    counts : (nx, ny, nz) uint8 ndarray, optional
+        Points per voxel (:func:`cell_counts` of ``point_voxel``), when the caller has them.
 
     Returns
     -------
@@ -206,33 +216,30 @@ def noise_points(points: np.ndarray, origin: np.ndarray, voxel_size: float,
 
     n = len(points)
     none = np.zeros(n, dtype=bool), 0.0
-    counts = cell_counts(shape, point_voxel)
-    share, mean_points = noise_statistics(counts, n)
-    if mean_points < min_density:
-        return none
-    if share >= lone_share:
-        noisy = _sparse_in_mid_air(counts, min_density)
+    if counts is None:
+        counts = cell_counts(shape, point_voxel)
+    noisy, mean_points = _noise_test(counts, n, lone_share, min_density)
+    if noisy is not None:
         return noisy.ravel()[point_voxel], voxel_size
     busy = counts > 0
-    sparse_share = np.count_nonzero(busy & (counts <= SPARSE_MAX_POINTS)) / np.count_nonzero(busy)
-    del counts, busy
-    if sparse_share < FINER_MIN_SPARSE_SHARE:
+    if mean_points < min_density or np.count_nonzero(busy & (counts <= SPARSE_MAX_POINTS)) < \
+            FINER_MIN_SPARSE_SHARE * np.count_nonzero(busy):
         return none
+    del counts, busy
     for k in (2, 4):
         fine = tuple(k * int(d) for d in shape)
         if int(np.prod(fine)) > MAX_FINE_CELLS:
             break
         key = cell_keys(points, origin, voxel_size / k, fine)
-        counts = cell_counts(fine, key)
-        share, mean_points = noise_statistics(counts, n)
+        # a sparse surface falls apart into lone cells as the cells shrink: its share of lone
+        # cells grows about as the cell's face shrinks (clean scans: up to 1.0 % of the voxels,
+        # up to 4.8 % of the half voxels), so the share asked for grows as k**2
+        noisy, mean_points = _noise_test(cell_counts(fine, key), n,
+                                         min(1.0, lone_share * k * k), min_density)
+        if noisy is not None:
+            return noisy.ravel()[key], voxel_size / k
         # a busy cell holds at least one busy cell of half its edge, so the finer grid's mean
         # is at most this one's: below min_density, no finer grid can be noisy either
         if mean_points < min_density:
             break
-        # a sparse surface falls apart into lone cells as the cells shrink: its share of lone
-        # cells grows about as the cell's face shrinks (clean scans: up to 1.0 % of the voxels,
-        # up to 4.8 % of the half voxels), so the share asked for grows as k**2
-        if share >= min(1.0, lone_share * k * k):
-            noisy = _sparse_in_mid_air(counts, min_density)
-            return noisy.ravel()[key], voxel_size / k
     return none

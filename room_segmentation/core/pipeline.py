@@ -321,10 +321,11 @@ def _occupancy(grid, pts, point_voxel, params, progress):
     """Busy voxels of §3.1, without the points of uniform noise (core/noise.py)."""
     if params.noise_lone_share <= 0:
         return voxel_grid.occupancy(grid, point_voxel)
+    counts = noise.cell_counts(grid.shape, point_voxel)
     noisy, cell = noise.noise_points(pts, grid.origin, grid.voxel_size, grid.shape, point_voxel,
-                                     params.noise_lone_share, params.noise_min_density)
+                                     params.noise_lone_share, params.noise_min_density, counts)
     if not noisy.any():
-        return voxel_grid.occupancy(grid, point_voxel)
+        return counts > 0                         # the occupancy, from the same count
     if progress is not None:
         progress(f'uniform noise: {int(noisy.sum())} points in sparse cells of {cell:.2f} m in '
                  f'mid-air are left out of the occupancy')
