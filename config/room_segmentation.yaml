@@ -32,6 +32,7 @@ room_segmentation_node:
     direction_clusters: 8  # Axes fitted by spherical k-means on the normals (more than three are allowed).
     direction_min_separation_deg: 20.0  # dom2 must differ from dom1 by at least this angle [deg].
     direction_max_samples: 200000  # Normals sampled for the direction estimate.
+    direction_mode_cone_deg: 5.0  # Each k-means axis is moved to the mode of the normals within this angle of it (mean shift), so furniture and noise in its cluster do not pull it off the walls [deg]; 0 = the k-means centres.
     horizontal_max_tilt_deg: 20.0  # A direction is horizontal when within this angle of the horizontal plane [deg].
     w_below: 0.43  # w1 of Eq. (1): busy voxels below along z.
     w_above: 0.1425  # w2 of Eq. (1): busy voxels above along z.

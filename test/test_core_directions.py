@@ -6,8 +6,11 @@ import pytest
 
 from room_segmentation.core import SegmentationParams
 from room_segmentation.core.directions import (
+    YAW_STEP_DEG,
     dominant_directions,
     estimate_dominant_directions,
+    refine_axes,
+    snap_yaw,
     spherical_axis_kmeans,
 )
 
@@ -121,3 +124,54 @@ def test_tilted_axis_is_not_a_wall_direction():
     axes = np.array([[np.cos(tilt), 0, np.sin(tilt)], [0, 1.0, 0.0]])
     dom = dominant_directions(axes, np.array([10, 5]), max_tilt_deg=20, min_separation_deg=20)
     np.testing.assert_allclose(abs(dom[0] @ [0, 1, 0]), 1.0)
+
+
+def test_refine_axes_finds_the_walls_under_the_clutter_of_their_cluster():
+    # walls at 30 deg; furniture normals spread over 30-70 deg join the same k-means cluster
+    # and pull its centre several degrees off the walls; the mode stays on them
+    rng = np.random.default_rng(3)
+    walls = noisy_axes([(30.0, 0.0)], 6000, 0.01, rng)
+    clutter = noisy_axes([(yaw, 0.0) for yaw in rng.uniform(30.0, 70.0, 40)], 60, 0.01, rng)
+    other = noisy_axes([(120.0, 0.0)], 3000, 0.01, rng)
+    normals = np.concatenate([walls, clutter, other])
+    axes, counts = spherical_axis_kmeans(normals, 2, np.random.default_rng(0))
+    assert axis_angle_deg(yaw_deg(axes[0]), 30.0) > 2.0        # the centre is pulled off
+    modes, support = refine_axes(normals, axes, counts, cone_deg=5.0)
+    assert axis_angle_deg(yaw_deg(modes[0]), 30.0) < 0.25      # the clutter inside the cone
+    assert axis_angle_deg(yaw_deg(modes[1]), 120.0) < 0.1
+    np.testing.assert_array_equal(support, counts)             # the clusters' own support
+
+
+def test_refine_axes_keeps_a_mode_once():
+    normals = noisy_axes([(10.0, 0.0)], 2000, 0.01, np.random.default_rng(0))
+    start = np.array([[np.cos(np.radians(a)), np.sin(np.radians(a)), 0.0] for a in (8.0, 12.0)])
+    modes, support = refine_axes(normals, start, np.array([1200, 800]), cone_deg=5.0)
+    assert len(modes) == 1 and support[0] == 2000
+    assert axis_angle_deg(yaw_deg(modes[0]), 10.0) < 0.1
+
+
+def test_snap_yaw_rounds_to_the_step_and_folds_opposite_axes():
+    for deg in (0.004, 33.337, -91.5049, 179.996, 359.9999):
+        v = snap_yaw(np.array([np.cos(np.radians(deg)), np.sin(np.radians(deg)), 0.0]),
+                     YAW_STEP_DEG)
+        yaw = np.degrees(np.arctan2(v[1], v[0]))
+        assert 0.0 <= yaw < 180.0
+        assert abs(yaw / YAW_STEP_DEG - round(yaw / YAW_STEP_DEG)) < 1e-6
+        assert axis_angle_deg(yaw, deg % 180.0) <= YAW_STEP_DEG / 2 + 1e-9
+        opposite = snap_yaw(-np.array([np.cos(np.radians(deg)), np.sin(np.radians(deg)), 0.0]),
+                            YAW_STEP_DEG)
+        np.testing.assert_array_equal(opposite, v)
+
+
+def test_directions_do_not_depend_on_point_order_float32_or_one_point():
+    # the same surfaces must give the same dom1 and dom2, to the bit: the points shuffled,
+    # saved as float32, or one of them dropped (each once changed the whole normal draw)
+    points = cloud_with_walls([(23.0, 5.0), (113.0, 3.0), (70.0, 2.0)], seed=2) + [7.3, -4.1, 0.2]
+    params = SegmentationParams(direction_max_samples=2000)     # the subsampling path too
+    rng = np.random.default_rng(5)
+    variants = [points, points[rng.permutation(len(points))],
+                points.astype(np.float32).astype(np.float64), points[1:]]
+    found = [estimate_dominant_directions(v, params, np.random.default_rng(0)) for v in variants]
+    for dom in found[1:]:
+        np.testing.assert_array_equal(dom, found[0])
+    assert axis_angle_deg(yaw_deg(found[0][0]), 23.0) < 0.5

@@ -215,6 +215,25 @@ def test_labels_do_not_depend_on_the_number_of_threads():
     assert outputs[0][1] == '2' and outputs[0][4] != '0'   # the rooms were found at all
 
 
+def test_labels_do_not_depend_on_the_order_of_the_points():
+    """A map exported in another point order is the same map: the same room for every point.
+
+    The building is turned (the digital rays of Eq. (1) then step with the yaw of dom1) and
+    the normals are subsampled, the path whose draw once followed the order of the points.
+    """
+    points, _ = two_room_cloud(seed=2)
+    a = np.radians(27.0)
+    points = points @ np.array([[np.cos(a), np.sin(a), 0], [-np.sin(a), np.cos(a), 0],
+                                [0, 0, 1.0]])
+    params = SegmentationParams(clustering='persistence', direction_max_samples=300)
+    perm = np.random.default_rng(0).permutation(len(points))
+    first = segment_rooms(points, params)
+    again = segment_rooms(points[perm], params)
+    assert first.n_rooms == 2
+    np.testing.assert_array_equal(again.dominant_directions, first.dominant_directions)
+    np.testing.assert_array_equal(again.labels, first.labels[perm])
+
+
 def test_progress_gets_one_line_per_stage():
     points, _ = two_room_cloud(seed=1, step=0.08)
     lines = []

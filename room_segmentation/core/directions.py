@@ -3,8 +3,10 @@
 The paper estimates the main directions with the Mixture of Manhattan Frames (MMF, ref. [13]),
 "essentially a formulation of K-means clustering on a hypersphere" that may find more than
 three directions. We cluster surface normals as *axes* (n and -n are the same direction) with
-spherical k-means, and take the two largest near-horizontal axes as dom1 and dom2. Nothing
-assumes the axes are orthogonal or aligned with x/y.
+spherical k-means, move each axis to the mode of the normals around it (mean shift), and take
+the two largest near-horizontal axes as dom1 and dom2, their yaws rounded to 0.01 deg. Nothing
+assumes the axes are orthogonal or aligned with x/y. The normals are sampled by position, so
+the same surfaces give the same directions whatever the order or the precision of the points.
 """
 
 from __future__ import annotations
@@ -13,8 +15,15 @@ import numpy as np
 
 
 def estimate_normals(points: np.ndarray, radius: float, max_nn: int,
-                     max_samples: int, rng: np.random.Generator) -> np.ndarray:
+                     max_samples: int) -> np.ndarray:
     """Unit surface normals of a subsample of ``points``.
+
+    The subsample is chosen by position, not by index: the cloud is cut into cells of
+    ``radius / 4``, and a cell is kept when a fixed hash of its integer coordinates falls
+    below the share that leaves about ``4 * max_samples`` points (then ``max_samples``
+    normals). The same surfaces give the same cells whatever the order or the count of the
+    points, so a point that moves by a hundredth of a millimetre, or one point more, changes
+    one cell at most, not the whole draw.
 
     Parameters
     ----------
@@ -24,8 +33,7 @@ def estimate_normals(points: np.ndarray, radius: float, max_nn: int,
     max_nn : int
         Most neighbours per fit.
     max_samples : int
-        Normals returned at most (random subset).
-    rng : numpy.random.Generator
+        Normals returned at most.
 
     Returns
     -------
@@ -34,19 +42,56 @@ def estimate_normals(points: np.ndarray, radius: float, max_nn: int,
     """
     import open3d as o3d
 
-    # Thin the cloud first: the normals only need to represent surface area evenly.
+    cell = radius / 4.0
+    points = np.asarray(points, dtype=np.float64)
+    # the normals only need to represent surface area evenly: whole cells, chosen by hash
     if len(points) > 4 * max_samples:
-        points = points[rng.choice(len(points), 4 * max_samples, replace=False)]
-    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
-    cloud = cloud.voxel_down_sample(radius / 4.0)
+        share = _HASH_RANGE * (4 * max_samples / len(points))
+        keep = np.concatenate([
+            _cell_hash(np.floor(points[i:i + _CHUNK] / cell).astype(np.int64)) < share
+            for i in range(0, len(points), _CHUNK)])
+        points = points[keep]
+    centres, cells = _cell_centres(points, cell)
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(centres))
     cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=radius, max_nn=max_nn))
     normals = np.asarray(cloud.normals)
-    normals = normals[np.isfinite(normals).all(axis=1)]
     norms = np.linalg.norm(normals, axis=1)
-    normals = normals[norms > 0.5] / norms[norms > 0.5, None]
+    ok = np.isfinite(normals).all(axis=1) & (norms > 0.5)
+    normals, cells = normals[ok] / norms[ok, None], cells[ok]
     if len(normals) > max_samples:
-        normals = normals[rng.choice(len(normals), max_samples, replace=False)]
+        normals = normals[np.sort(np.argsort(_cell_hash(cells), kind='stable')[:max_samples])]
     return normals
+
+
+def _cell_centres(points: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """The mean point of each occupied cell of a fixed grid (edge ``cell``, corner at 0).
+
+    Returns
+    -------
+    centres : (C, 3) float64 [m]
+        In the lexicographic order of the cells, whatever the order of ``points``.
+    cells : (C, 3) int64
+        Integer coordinates of each cell.
+    """
+    ijk = np.floor(points / cell).astype(np.int64)
+    lo = ijk.min(axis=0)
+    span = ijk.max(axis=0) - lo + 1
+    flat = ((ijk[:, 0] - lo[0]) * span[1] + (ijk[:, 1] - lo[1])) * span[2] + (ijk[:, 2] - lo[2])
+    _, first, inverse = np.unique(flat, return_index=True, return_inverse=True)
+    counts = np.bincount(inverse)
+    centres = np.column_stack([np.bincount(inverse, weights=points[:, d]) for d in range(3)])
+    return centres / counts[:, None], ijk[first]
+
+
+_CHUNK = 1 << 22
+_HASH_RANGE = 2 ** 32
+
+
+def _cell_hash(ijk: np.ndarray) -> np.ndarray:
+    """(N,) int64 in [0, 2**32): a fixed pseudo-random value per integer cell (N, 3)."""
+    h = (ijk[:, 0] * 73856093) ^ (ijk[:, 1] * 19349663) ^ (ijk[:, 2] * 83492791)
+    h = (h ^ (h >> 13)) * 0x5BD1E995
+    return (h ^ (h >> 15)) & (_HASH_RANGE - 1)
 
 
 def _dots(vectors: np.ndarray, axes: np.ndarray) -> np.ndarray:
@@ -153,9 +198,81 @@ def dominant_directions(axes: np.ndarray, counts: np.ndarray, max_tilt_deg: floa
     return np.array([dom1, [-dom1[1], dom1[0], 0.0]])
 
 
+def refine_axes(normals: np.ndarray, axes: np.ndarray, counts: np.ndarray, cone_deg: float,
+                iterations: int = 50) -> tuple[np.ndarray, np.ndarray]:
+    """Move each axis to the densest direction of the normals around it (a mode, §3.1).
+
+    A k-means centre is the mean of every normal assigned to it, so the normals of furniture,
+    stair-stepped walls and noise that fall in its cluster pull it off the walls by a degree
+    or more (0.5-3 deg on the ipa maps), and which of them fall in it depends on the draw. Mean
+    shift on the projective sphere with a flat kernel finds the mode instead: the axis becomes
+    the principal axis of the normals within ``cone_deg`` of it, until it stops moving. The
+    clusters keep their support, so the choice of dom1 and dom2 stays that of the k-means;
+    clusters whose axes reach the same mode become one, with their supports added.
+
+    Parameters
+    ----------
+    normals : (M, 3) float ndarray
+        Unit vectors (sign arbitrary).
+    axes : (K, 3) float ndarray
+        Starting axes, sorted by decreasing support, e.g. from :func:`spherical_axis_kmeans`.
+    counts : (K,) int ndarray
+        Support of each axis.
+    cone_deg : float [deg]
+        Half-angle of the kernel.
+    iterations : int
+        Most mean-shift steps per axis.
+
+    Returns
+    -------
+    axes : (K', 3) float64 ndarray
+        Modes, sorted by decreasing support (ties: the order of the input).
+    counts : (K',) int64 ndarray
+        Support of each mode.
+    """
+    cos_cone = np.cos(np.radians(cone_deg))
+    modes, support = [], []
+    for axis, count in zip(np.asarray(axes, dtype=np.float64), counts):
+        for _ in range(iterations):
+            near = normals[np.abs(_dots(normals, axis[None])[:, 0]) >= cos_cone]
+            if len(near) < 3:
+                break
+            _, vecs = np.linalg.eigh(near.T @ near)
+            new = vecs[:, -1] * (1.0 if vecs[:, -1] @ axis >= 0 else -1.0)
+            moved = np.linalg.norm(new - axis)
+            axis = new
+            if moved < 1e-12:
+                break
+        same = [k for k, m in enumerate(modes) if abs(axis @ m) >= cos_cone]
+        if same:
+            support[same[0]] += int(count)             # the same mode again
+            continue
+        modes.append(axis)
+        support.append(int(count))
+    if not modes:
+        return np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
+    support = np.asarray(support, dtype=np.int64)
+    order = np.argsort(-support, kind='stable')
+    return np.asarray(modes)[order], support[order]
+
+
+def snap_yaw(direction: np.ndarray, step_deg: float) -> np.ndarray:
+    """The horizontal unit vector of an axis, its yaw in [0, 180) rounded to ``step_deg``.
+
+    The digital rays of Eq. (1) and the wall lines step by ``round(slope * i)``: a yaw that
+    differs in its last bits (another CPU's rounding, the cloud saved as float32) would move
+    some of those steps. Rounded, it does not, unless it lies on a rounding boundary. An axis
+    and its opposite are one axis, so the yaw is taken modulo 180 deg first.
+    """
+    yaw = np.degrees(np.arctan2(direction[1], direction[0])) % 180.0
+    yaw = (np.round(yaw / step_deg) * step_deg) % 180.0
+    rad = np.radians(yaw)
+    return np.array([np.cos(rad), np.sin(rad), 0.0])
+
+
 def estimate_dominant_directions(points: np.ndarray, params, rng: np.random.Generator
                                  ) -> np.ndarray:
-    """dom1 and dom2 of a cloud: normals, spherical k-means, horizontal selection (§3.1).
+    """dom1 and dom2 of a cloud: normals, spherical k-means, modes, horizontal selection (§3.1).
 
     Parameters
     ----------
@@ -166,12 +283,20 @@ def estimate_dominant_directions(points: np.ndarray, params, rng: np.random.Gene
     Returns
     -------
     (2, 3) float64 ndarray
-        Horizontal unit vectors dom1 and dom2.
+        Horizontal unit vectors dom1 and dom2, their yaws multiples of ``YAW_STEP_DEG``.
     """
     normals = estimate_normals(points, params.normal_radius, params.normal_max_nn,
-                               params.direction_max_samples, rng)
+                               params.direction_max_samples)
     if len(normals) < params.direction_clusters:
         return np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
     axes, counts = spherical_axis_kmeans(normals, params.direction_clusters, rng)
-    return dominant_directions(axes, counts, params.horizontal_max_tilt_deg,
-                               params.direction_min_separation_deg)
+    if params.direction_mode_cone_deg > 0:
+        axes, counts = refine_axes(normals, axes, counts, params.direction_mode_cone_deg)
+    dom = dominant_directions(axes, counts, params.horizontal_max_tilt_deg,
+                              params.direction_min_separation_deg)
+    return np.array([snap_yaw(d, YAW_STEP_DEG) for d in dom])
+
+
+YAW_STEP_DEG = 0.01
+"""dom1 and dom2 are rounded to this yaw [deg]: 0.01 deg moves the end of a 100 m wall by
+1.7 cm, a tenth of a voxel."""

@@ -103,6 +103,7 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     'direction_clusters': Interval(int, 2, 32),
     'direction_min_separation_deg': Interval(float, 1.0, 90.0),
     'direction_max_samples': Interval(int, 100, None),
+    'direction_mode_cone_deg': Interval(float, 0.0, 45.0),
     'horizontal_max_tilt_deg': Interval(float, 0.0, 90.0),
     # 3.1 interior evidence, Eq. (1), and MRF
     'w_below': Interval(float, 0.0, None),
@@ -222,6 +223,10 @@ class SegmentationParams:
     """dom2 must differ from dom1 by at least this angle [deg]."""
     direction_max_samples: int = 200_000
     """Normals sampled for the direction estimate."""
+    direction_mode_cone_deg: float = 5.0
+    """Each k-means axis is moved to the mode of the normals within this angle of it (mean
+    shift), so furniture and noise in its cluster do not pull it off the walls [deg]; 0 = the
+    k-means centres."""
     horizontal_max_tilt_deg: float = 20.0
     """A direction is horizontal when within this angle of the horizontal plane [deg]."""
 
