@@ -25,12 +25,11 @@ from __future__ import annotations
 
 import argparse
 
+from _cases import add_case_arguments, chosen_cases
 import numpy as np
 
 from room_segmentation.core import SegmentationError, segment_rooms
-from room_segmentation.evaluation.commands import _params
 from room_segmentation.evaluation.metrics import evaluate_points
-from room_segmentation.evaluation.suites import build_suite
 import room_segmentation.simulation.scanner as scanner
 
 
@@ -67,27 +66,19 @@ def _relabelled_share(a: np.ndarray, b: np.ndarray) -> float:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('--suite', default='ipa', choices=('synthetic', 'ipa', 'rose2'))
-    ap.add_argument('--maps', default='office_e,lab_f_scan',
-                    help='comma-separated case names of the suite')
+    add_case_arguments(ap, 'ipa', 'office_e,lab_f_scan')
     ap.add_argument('--scale', type=float, default=1e-5,
                     help='relative change of every ray direction')
-    ap.add_argument('--data', default=None, help='data folder of the map suites')
-    ap.add_argument('--config', default=None, help='parameters YAML (default: the defaults)')
-    ap.add_argument('--param', action='append', default=[], metavar='NAME=VALUE')
     args = ap.parse_args(argv)
-    params = _params(args)
-    cases = {c.name: c for c in build_suite(args.suite, args.data)}
-    wanted = [m for m in args.maps.split(',') if m]
-    for name in wanted:
-        if name not in cases:
-            ap.error(f'unknown case {name!r}; the {args.suite} suite has {", ".join(cases)}')
+    params, cases = chosen_cases(ap, args)
     print(f'| map | points | same count | moved > 0.1 mm % | largest move mm '
-          f'| labels differ % | room errors | IoU mean gt | IoU, rays x (1 + {args.scale:g}) |')
+          f'| in another room % (points) | room errors | IoU mean gt '
+          f'| IoU, rays x (1 + {args.scale:g}) |')
     print('|---|---|---|---|---|---|---|---|---|')
-    for name in wanted:
-        base = _scan(cases[name].load, 0.0)
-        moved = _scan(cases[name].load, args.scale)
+    for case in cases:
+        name = case.name
+        base = _scan(case.load, 0.0)
+        moved = _scan(case.load, args.scale)
         same = len(base.points) == len(moved.points)
         n = min(len(base.points), len(moved.points))
         shift = np.linalg.norm(base.points[:n] - moved.points[:n], axis=1)
@@ -98,11 +89,12 @@ def main(argv: list[str] | None = None) -> int:
             continue
         scores = [evaluate_points(s.points, lab, s.gt_raster, s.origin, s.cell,
                                   gt_labels=s.gt_labels) for s, lab in zip((base, moved), labels)]
-        differ = max(_relabelled_share(*labels), _relabelled_share(*labels[::-1])) * 100 \
+        differ = max(_relabelled_share(*labels), _relabelled_share(*labels[::-1])) \
             if same else float('nan')
+        moved_rooms = f'{differ * 100:.2f} ({round(differ * n)})' if same else '-'
         errors = ' / '.join(str(m.room_errors) for m in scores)
         print(f'| {name} | {len(base.points)} | {"yes" if same else "no"} '
-              f'| {np.mean(shift > 1e-4) * 100:.2f} | {shift.max() * 1e3:.2f} | {differ:.2f} '
+              f'| {np.mean(shift > 1e-4) * 100:.2f} | {shift.max() * 1e3:.2f} | {moved_rooms} '
               f'| {errors} | {scores[0].iou_mean_gt:.3f} | {scores[1].iou_mean_gt:.3f} |',
               flush=True)
     return 0
