@@ -175,3 +175,10 @@ def test_directions_do_not_depend_on_point_order_float32_or_one_point():
     for dom in found[1:]:
         np.testing.assert_array_equal(dom, found[0])
     assert axis_angle_deg(yaw_deg(found[0][0]), 23.0) < 0.5
+
+
+def test_too_few_points_give_the_x_and_y_axes():
+    params = SegmentationParams()
+    for points in (np.zeros((0, 3)), np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])):
+        dom = estimate_dominant_directions(points, params, np.random.default_rng(0))
+        np.testing.assert_array_equal(dom, [[1, 0, 0], [0, 1, 0]])

@@ -51,6 +51,8 @@ def estimate_normals(points: np.ndarray, radius: float, max_nn: int,
             _cell_hash(np.floor(points[i:i + _CHUNK] / cell).astype(np.int64)) < share
             for i in range(0, len(points), _CHUNK)])
         points = points[keep]
+    if len(points) == 0:
+        return np.zeros((0, 3))
     centres, cells = _cell_centres(points, cell)
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(centres))
     cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=radius, max_nn=max_nn))
