@@ -22,12 +22,11 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable
 
+from _cases import add_case_arguments, chosen_cases
 import numpy as np
 
 from room_segmentation.core import SegmentationError, segment_rooms
-from room_segmentation.evaluation.commands import _params
 from room_segmentation.evaluation.metrics import evaluate_points
-from room_segmentation.evaluation.suites import build_suite
 
 Perturbation = Callable[[np.ndarray, np.random.Generator], tuple[np.ndarray, np.ndarray]]
 """(points, rng) -> (cloud, source): the perturbed cloud and, per row of it, the index of the
@@ -104,26 +103,18 @@ PERTURBATIONS: dict[str, Perturbation] = {
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('--suite', default='synthetic', choices=('synthetic', 'ipa', 'rose2'))
-    ap.add_argument('--maps', default='synthetic_00,synthetic_08',
-                    help='comma-separated buildings of the suite')
-    ap.add_argument('--data', default=None, help='shared data folder (ipa, rose2)')
+    add_case_arguments(ap, 'synthetic', 'synthetic_00,synthetic_08')
     ap.add_argument('--seed', type=int, default=0, help='seed of the perturbations')
     ap.add_argument('--only', default='', help='run the perturbations whose name holds this')
-    ap.add_argument('--config', default=None, help='parameters YAML (default: the defaults)')
-    ap.add_argument('--param', action='append', default=[], metavar='NAME=VALUE')
     ap.add_argument('--points', type=int, default=300_000, help='points per building scan')
     args = ap.parse_args(argv)
-    params = _params(args)
-    cases = {c.name: c for c in build_suite(args.suite, data=args.data, n_points=args.points)}
+    params, cases = chosen_cases(ap, args, n_points=args.points)
     print('| building | perturbation | points | rooms found / true | room errors | IoU mean gt '
           '| ARI |')
     print('|---|---|---|---|---|---|---|')
-    for name in args.maps.split(','):
-        if name not in cases:
-            ap.error(f'unknown building {name!r}; the {args.suite} suite has '
-                     f'{", ".join(cases)}')
-        scan = cases[name].load()
+    for case in cases:
+        name = case.name
+        scan = case.load()
         original = scan.points.astype(np.float64)
         for label, perturb in PERTURBATIONS.items():
             if args.only not in label:

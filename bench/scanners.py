@@ -20,12 +20,12 @@ from __future__ import annotations
 import argparse
 from dataclasses import dataclass
 
+from _cases import add_case_arguments, chosen_cases
 import numpy as np
 
 from room_segmentation.core import SegmentationError, segment_rooms
-from room_segmentation.evaluation.commands import _params
 from room_segmentation.evaluation.metrics import evaluate_points
-from room_segmentation.evaluation.suites import MISSING_SCANNERS, build_suite
+from room_segmentation.evaluation.suites import MISSING_SCANNERS
 from room_segmentation.simulation import (
     ScannerModel,
     office_building,
@@ -91,23 +91,13 @@ def _map_scan(loader, setup: Setup):
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('--suite', default='synthetic', choices=('synthetic', 'ipa', 'rose2'))
-    ap.add_argument('--maps', default='synthetic_00,synthetic_08',
-                    help='comma-separated case names of the suite')
-    ap.add_argument('--data', default=None, help='data folder of the map suites')
+    add_case_arguments(ap, 'synthetic', 'synthetic_00,synthetic_08')
     ap.add_argument('--setups', default=','.join(SETUPS),
                     help=f'comma-separated scanner setups (default: all of {", ".join(SETUPS)})')
     ap.add_argument('--points', type=int, default=300_000,
                     help='points per synthetic scan (the suite has 300000)')
-    ap.add_argument('--config', default=None, help='parameters YAML (default: the defaults)')
-    ap.add_argument('--param', action='append', default=[], metavar='NAME=VALUE')
     args = ap.parse_args(argv)
-    params = _params(args)
-    cases = {c.name: c for c in build_suite(args.suite, args.data, n_points=args.points)}
-    wanted = [m for m in args.maps.split(',') if m]
-    for name in wanted:
-        if name not in cases:
-            ap.error(f'unknown case {name!r}; the {args.suite} suite has {", ".join(cases)}')
+    params, cases = chosen_cases(ap, args, n_points=args.points)
     keys = [k for k in args.setups.split(',') if k]
     for key in keys:
         if key not in SETUPS:
@@ -116,13 +106,14 @@ def main(argv: list[str] | None = None) -> int:
     print('| building | scanner | positions | points | rooms found / true | room errors '
           '| IoU mean gt | ARI |')
     print('|---|---|---|---|---|---|---|---|')
-    for name in wanted:
+    for case in cases:
+        name = case.name
         for key in keys:
             label, setup = SETUPS[key]
             if args.suite == 'synthetic':
-                scan = _synthetic_scan(cases[name].load, setup)
+                scan = _synthetic_scan(case.load, setup)
             else:
-                scan = _map_scan(cases[name].load, setup)
+                scan = _map_scan(case.load, setup)
             points, gt_labels, raster, origin, cell, n_positions = scan
             try:
                 seg = segment_rooms(points, params)
