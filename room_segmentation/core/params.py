@@ -138,6 +138,7 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     'sight_peak_ratio': Interval(float, 0.0, 1.0),
     'sight_narrowing_ratio': Interval(float, 0.0, 1.0),
     'pf_cap': Interval(float, 0.0, None),
+    'clearance_saddle_ratio': Interval(float, 0.0, 1.0),
     'passage_width': Interval(float, 0.0, 10.0),
     'passage_min_length': Interval(float, 0.0, None),
     'remote_distance': Interval(float, 0.0, None),
@@ -299,6 +300,11 @@ class SegmentationParams:
     """'persistence' only: a shallow peak whose D_vis to its neighbours exceeds this is a room."""
     pf_cap: float = 1.5
     """'persistence' only: PF above this counts as this (large rooms, clutter) [m]; 0 = off."""
+    clearance_saddle_ratio: float = 0.6
+    """'persistence' only: a room whose wall clearance (distance to the nearest wall stack)
+    peaks above pf_cap in two places is split where the clearance between them falls to at
+    most this share of the lower peak (wide rooms joined by an opening the capped PF cannot
+    see, core/clearance.py); 0 = off."""
     passage_width: float = 1.2
     """'persistence' only: a dead-end passage narrower than this leading off a wider room is a
     room of its own (see passage_min_length) [m]; 0 = off."""

@@ -12,6 +12,7 @@ from typing import Callable
 import numpy as np
 
 from . import (
+    clearance,
     clustering,
     directions,
     free_space,
@@ -182,8 +183,15 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
         room_map[cells[:, 0], cells[:, 1]] = cell_labels
         if not (cell_labels >= 0).any():
             raise SegmentationError('no room found')
-        if params.clustering != 'paper' and params.wall_line_min_length > 0:
-            room_map = _split_along_wall_lines(room_map, busy, dom, params)
+        if params.clustering != 'paper':
+            walls = np.zeros(room_map.shape, dtype=bool)
+            if params.wall_line_min_length > 0:
+                walls = wall_lines.wall_columns(busy, s, params.wall_line_min_length)
+            room_map = clearance.split_at_clearance_saddles(
+                room_map, walls, s, params.clearance_saddle_ratio, params.pf_cap,
+                params.min_persistence, params.hole_fill_area)
+            if params.wall_line_min_length > 0:
+                room_map = _split_along_wall_lines(room_map, walls & (room_map < 0), dom, params)
 
     with prof.stage('labeling'):
         if params.roofed_reach > 0:
@@ -273,10 +281,9 @@ def _renumbered(seg: Segmentation, offset: int) -> Segmentation:
         rooms=[dataclasses.replace(r, room_id=r.room_id + offset) for r in seg.rooms])
 
 
-def _split_along_wall_lines(room_map, busy, dom, params):
+def _split_along_wall_lines(room_map, walls, dom, params):
     """Rooms split along the wall chains of dom1 and dom2 (core/wall_lines.py)."""
     s = params.voxel_size
-    walls = wall_lines.wall_columns(busy, s, params.wall_line_min_length) & (room_map < 0)
     chains = wall_lines.wall_chains(walls, dom, s, params.wall_line_min_length,
                                     params.wall_line_max_gap)
     return wall_lines.split_along_wall_lines(

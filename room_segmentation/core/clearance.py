@@ -1,0 +1,198 @@
+"""§3.3 extension: wide rooms split at the saddles of their wall clearance.
+
+The merge tree of §3.3 (``clustering.cluster_persistence``) reads the PF map capped at
+``pf_cap``: in rooms wider than about twice their height the anisotropic PF saturates at the
+distance to the ceiling, and furniture lowers the stack maxima there (docs/method.md). The cap
+keeps those dips from being taken for doorways, but it also makes every space wider than
+``2 * pf_cap`` one plateau. Two wide rooms that meet through an opening wider than about
+``2 * saddle_ratio * pf_cap`` (an open-plan hall and the room next to it through a 2.5 m gap, a
+hall and the end of a corridor) are then one component at every level of the tree, and no
+saddle parts them.
+
+This step looks at each room of the tree again, on its *wall clearance*: the 2D distance from
+each cell to the nearest wall stack (a busy run at least ``wall_height`` tall, as the wall
+lines use) or to floor outside every room. Low furniture is no obstacle for it, so it does not
+dip where the PF does, and it is not capped, so a 6 m wide hall and a 7 m wide room keep peaks
+of 3 and 3.5 m while the 2.5 m gap between them is a saddle at 1.25 m. On the merge tree of the
+clearance within the room (upper level sets, as in §3.3), a child is *significant* where it
+meets another when its peak is at least ``min_peak`` (``pf_cap``: narrower spaces show their
+saddles in the capped PF already), exceeds the saddle by ``min_persistence`` and the saddle is at
+most ``saddle_ratio`` times its peak (the opening at most that share of the room's inscribed
+width). Two or more significant children become rooms of their own (the cells they had just
+above the saddle); the rest of the room joins the nearest of them along paths within the room.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+from scipy.sparse import csgraph
+
+from .cells import neighbour_pairs, symmetric_graph
+from .clustering import _first_maximum_position
+
+_EIGHT = np.ones((3, 3), dtype=bool)
+
+
+def wall_clearance(room_map: np.ndarray, walls: np.ndarray, voxel_size: float,
+                   hole_area: float) -> np.ndarray:
+    """Distance from every cell to the nearest wall stack or floor outside every room.
+
+    Parameters
+    ----------
+    room_map : (nx, ny) int ndarray
+        Room per cell, -1 outside.
+    walls : (nx, ny) bool ndarray
+        Wall stacks (``wall_lines.wall_columns``).
+    voxel_size : float [m]
+        Cell edge.
+    hole_area : float [m2]
+        Holes of the rooms (cells outside every room, enclosed by rooms, not touching the
+        map's border) of at most this area are no obstacle unless they are wall: the floor
+        under a cupboard or a scan shadow, not a wall.
+
+    Returns
+    -------
+    (nx, ny) float64 ndarray [m]
+        Clearance per cell (0 on obstacles).
+    """
+    outside = np.asarray(room_map) < 0
+    holes, n = ndimage.label(outside)
+    small = np.zeros(n + 1, dtype=bool)
+    if n:
+        sizes = np.bincount(holes.ravel(), minlength=n + 1)
+        small = sizes * voxel_size ** 2 <= hole_area
+        border = np.unique(np.concatenate([holes[0], holes[-1], holes[:, 0], holes[:, -1]]))
+        small[border] = False
+        small[0] = False
+    obstacle = (outside & ~small[holes]) | walls
+    return ndimage.distance_transform_edt(~obstacle) * voxel_size
+
+
+def clearance_seeds(clearance: np.ndarray, mask: np.ndarray, step: float, saddle_ratio: float,
+                    min_peak: float, min_persistence: float) -> list[np.ndarray]:
+    """Significant maxima of ``clearance`` within ``mask``, on its merge tree (module docstring).
+
+    Parameters
+    ----------
+    clearance : (h, w) float ndarray [m]
+    mask : (h, w) bool ndarray
+        One room's cells.
+    step : float [m]
+        Level spacing of the tree.
+    saddle_ratio, min_peak, min_persistence : float
+        Significance of a child at a saddle: peak >= ``min_peak`` [m], peak - saddle >=
+        ``min_persistence`` [m] and saddle <= ``saddle_ratio`` * peak.
+
+    Returns
+    -------
+    list of (h, w) bool ndarray
+        The seed of each room found (its cells just above the saddle where it became one); empty
+        when the room stays whole, otherwise at least two, disjoint.
+    """
+    values = np.where(mask, clearance, -np.inf)
+    top = float(values.max()) if mask.any() else 0.0
+    if top < min_peak:
+        return []
+    # per live component of the previous level: (peak, cell of the peak, holds seeds already)
+    live: list[tuple[float, tuple, bool]] = []
+    seeds: list[np.ndarray] = []
+    prev = None
+    for t in np.arange(top, 0.0, -step):
+        lab, n = ndimage.label(values >= t, structure=_EIGHT)
+        members: dict[int, list[int]] = {}
+        for k, (_, cell, _) in enumerate(live):
+            members.setdefault(int(lab[cell]), []).append(k)
+        born = [c for c in range(1, n + 1) if c not in members]
+        nxt = []
+        if born:
+            peaks = np.atleast_1d(ndimage.maximum(values, lab, np.arange(1, n + 1)))
+            where = _first_maximum_position(values, lab, peaks)   # ties: the first, C order
+            nxt = [(float(peaks[c - 1]), where[c - 1], False) for c in born]
+        for ks in members.values():
+            if len(ks) == 1:
+                nxt.append(live[ks[0]])
+                continue
+            sig = [k for k in ks if live[k][2] or (
+                live[k][0] >= min_peak and live[k][0] - t >= min_persistence
+                and t <= saddle_ratio * live[k][0])]
+            best = max(ks, key=lambda k: (live[k][2], live[k][0]))
+            if len(sig) >= 2:
+                seeds.extend(prev == prev[live[k][1]] for k in sig if not live[k][2])
+                nxt.append((live[best][0], live[best][1], True))
+            else:
+                nxt.append(live[best])
+        live, prev = nxt, lab
+    return seeds
+
+
+def _grow_within(mask: np.ndarray, seeds: list[np.ndarray]) -> np.ndarray:
+    """Seed per cell of ``mask``: the nearest along 8-neighbour paths within it (-1 unreached)."""
+    cells = np.argwhere(mask)
+    index = np.full(mask.shape, -1, dtype=np.int64)
+    index[mask] = np.arange(len(cells))
+    a, b = neighbour_pairs(cells)
+    step = np.hypot(*(cells[a] - cells[b]).T)
+    graph = symmetric_graph(len(cells), a, b, step)
+    sources = np.concatenate([index[s & mask] for s in seeds])
+    owner_of = np.concatenate([np.full(int((s & mask).sum()), k) for k, s in enumerate(seeds)])
+    _, _, nearest = csgraph.dijkstra(graph, indices=sources, min_only=True,
+                                     return_predecessors=True)
+    owner = np.full(len(cells), -1, dtype=np.int64)
+    reached = nearest >= 0
+    position = np.empty(len(cells), dtype=np.int64)
+    position[sources] = np.arange(len(sources))
+    owner[reached] = owner_of[position[nearest[reached]]]
+    out = np.full(mask.shape, -1, dtype=np.int64)
+    out[mask] = owner
+    return out
+
+
+def split_at_clearance_saddles(room_map: np.ndarray, walls: np.ndarray, voxel_size: float,
+                               saddle_ratio: float, min_peak: float, min_persistence: float,
+                               hole_area: float) -> np.ndarray:
+    """Rooms split at the significant saddles of their wall clearance (module docstring).
+
+    Parameters
+    ----------
+    room_map : (nx, ny) int ndarray
+        Room per cell, -1 outside (the rooms of §3.3).
+    walls : (nx, ny) bool ndarray
+        Wall stacks.
+    voxel_size : float [m]
+    saddle_ratio, min_peak, min_persistence : float
+        See :func:`clearance_seeds`; ``saddle_ratio`` 0 leaves every room whole.
+    hole_area : float [m2]
+        See :func:`wall_clearance`.
+
+    Returns
+    -------
+    (nx, ny) int32 ndarray
+        Room per cell. The largest part of a split room keeps its id; the others get new ids
+        above the largest one.
+    """
+    room = np.asarray(room_map).astype(np.int64).copy()
+    if saddle_ratio <= 0 or not (room >= 0).any():
+        return room.astype(np.int32)
+    clearance = wall_clearance(room, walls, voxel_size, hole_area)
+    next_id = int(room.max()) + 1
+    boxes = ndimage.find_objects(room + 1)
+    for label, box in enumerate(boxes):
+        if box is None:
+            continue
+        mask = room[box] == label
+        if clearance[box][mask].max() < min_peak:
+            continue
+        seeds = clearance_seeds(clearance[box], mask, voxel_size / 2.0, saddle_ratio, min_peak,
+                                min_persistence)
+        if len(seeds) < 2:
+            continue
+        owner = _grow_within(mask, seeds)
+        sizes = np.bincount(owner[owner >= 0], minlength=len(seeds))
+        keep = int(np.argmax(sizes))
+        part = room[box]                              # a view
+        for k in range(len(seeds)):
+            if k != keep:
+                part[owner == k] = next_id
+                next_id += 1
+    return room.astype(np.int32)
