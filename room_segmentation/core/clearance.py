@@ -5,13 +5,13 @@ The merge tree of §3.3 (``clustering.cluster_persistence``) reads the PF map ca
 distance to the ceiling, and furniture lowers the stack maxima there (docs/method.md). The cap
 keeps those dips from being taken for doorways, but it also makes every space wider than
 ``2 * pf_cap`` one plateau. Two wide rooms that meet through an opening wider than about
-``2 * saddle_ratio * pf_cap`` (an open-plan hall and the room next to it through a 2.5 m gap, a
-hall and the end of a corridor) are then one component at every level of the tree, and no
-saddle parts them.
+``2 * 0.8 * pf_cap`` = 2.4 m (0.8 is the merge tree's ``saddle_ratio``; an open-plan hall and the
+room next to it through a 2.5 m gap, a hall and the end of a corridor) are then one component
+at every level of the tree, and no saddle parts them.
 
 This step looks at each room of the tree again, on its *wall clearance*: the 2D distance from
-each cell to the nearest wall stack (a busy run at least ``wall_height`` tall, as the wall
-lines use) or to floor outside every room. Low furniture is no obstacle for it, so it does not
+each cell to the nearest wall stack (a busy run at least ``wall_line_min_length`` tall, as the
+wall lines use) or to floor outside every room. Low furniture is no obstacle for it, so it does not
 dip where the PF does, and it is not capped, so a 6 m wide hall and a 7 m wide room keep peaks
 of 3 and 3.5 m while the 2.5 m gap between them is a saddle at 1.25 m. On the merge tree of the
 clearance within the room (upper level sets, as in §3.3), a child is *significant* where it
