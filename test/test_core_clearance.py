@@ -6,9 +6,11 @@ from sklearn.metrics import adjusted_rand_score
 
 from room_segmentation.core import SegmentationParams, segment_rooms
 from room_segmentation.core.clearance import (
+    MIN_WALL_EDGE_SHARE,
     clearance_seeds,
     split_at_clearance_saddles,
     wall_clearance,
+    wall_edge_share,
 )
 from room_segmentation.simulation import simulate
 from room_segmentation.simulation.layout import Ceiling, Layout, Room
@@ -72,6 +74,26 @@ def test_two_wide_rooms_through_a_wide_opening_are_split_at_the_wall():
     assert set(np.unique(out[out >= 0])) == {0, 1}   # the larger part keeps the id, one new
     # off, the room stays as it is
     np.testing.assert_array_equal(_split(room, walls, ratio=0.0), room)
+
+
+def test_without_walls_the_step_does_not_act():
+    # the same pair with the walls undetected (a very sparse scan): the rooms' edge is not wall
+    room, walls, _ = _wide_pair(opening_cells=19)
+    assert wall_edge_share(room, walls) == 1.0
+    none = np.zeros(room.shape, dtype=bool)
+    assert wall_edge_share(room, none) == 0.0 < MIN_WALL_EDGE_SHARE
+    np.testing.assert_array_equal(_split(room, none), room)
+    # half of the walls: the share of edge cells within two cells (Chebyshev) of a wall
+    half = walls.copy()
+    half[:, : room.shape[1] // 2] = False
+    wi, wj = np.nonzero(half)
+    near = []
+    for i, j in zip(*np.nonzero(room >= 0)):
+        block = room[max(i - 1, 0):i + 2, max(j - 1, 0):j + 2]
+        if (block < 0).any():
+            near.append(np.min(np.maximum(np.abs(wi - i), np.abs(wj - j))) <= 2)
+    assert wall_edge_share(room, half) == pytest.approx(np.mean(near))
+    assert 0.3 < np.mean(near) < 0.7
 
 
 def test_a_wall_stub_or_an_open_room_is_no_split():

@@ -33,6 +33,14 @@ from .clustering import _first_maximum_position
 
 _EIGHT = np.ones((3, 3), dtype=bool)
 
+MIN_WALL_EDGE_SHARE = 0.5
+"""Least share of the rooms' edge cells within two cells of a wall stack for the step to act.
+
+The clearance is meant as the distance to walls. In a scan so sparse that few stacks hold a
+1 m busy run (one point in twenty of a tripod scan: 8 % of the edge), it is the distance to the
+ragged edge of the interior instead, whose dents are no openings; the ROSE2 and ipa scans have
+87-100 % (docs/method.md, "clearance saddles")."""
+
 
 def wall_clearance(room_map: np.ndarray, walls: np.ndarray, voxel_size: float,
                    hole_area: float) -> np.ndarray:
@@ -67,6 +75,27 @@ def wall_clearance(room_map: np.ndarray, walls: np.ndarray, voxel_size: float,
         small[0] = False
     obstacle = (outside & ~small[holes]) | walls
     return ndimage.distance_transform_edt(~obstacle) * voxel_size
+
+
+def wall_edge_share(room_map: np.ndarray, walls: np.ndarray) -> float:
+    """Share of the rooms' edge cells that lie within two cells of a wall stack.
+
+    An edge cell is a room cell next to a cell outside every room; 1.0 when there is none.
+
+    Parameters
+    ----------
+    room_map : (nx, ny) int ndarray
+        Room per cell, -1 outside.
+    walls : (nx, ny) bool ndarray
+        Wall stacks.
+    """
+    inside = np.asarray(room_map) >= 0
+    edge = inside & ndimage.binary_dilation(~inside, structure=_EIGHT)
+    n = int(np.count_nonzero(edge))
+    if n == 0:
+        return 1.0
+    near = ndimage.binary_dilation(walls, structure=_EIGHT, iterations=2)
+    return float(np.count_nonzero(edge & near)) / n
 
 
 def clearance_seeds(clearance: np.ndarray, mask: np.ndarray, step: float, saddle_ratio: float,
@@ -173,6 +202,8 @@ def split_at_clearance_saddles(room_map: np.ndarray, walls: np.ndarray, voxel_si
     """
     room = np.asarray(room_map).astype(np.int64).copy()
     if saddle_ratio <= 0 or not (room >= 0).any():
+        return room.astype(np.int32)
+    if wall_edge_share(room, walls) < MIN_WALL_EDGE_SHARE:
         return room.astype(np.int32)
     clearance = wall_clearance(room, walls, voxel_size, hole_area)
     next_id = int(room.max()) + 1
