@@ -26,10 +26,10 @@ from __future__ import annotations
 
 import numpy as np
 from scipy import ndimage
-from scipy.sparse import csgraph
 
 from .cells import neighbour_pairs, symmetric_graph
-from .clustering import _first_maximum_position
+from .clustering import _first_maximum_position, grow_clusters
+from .interior import fill_enclosed_holes
 
 _EIGHT = np.ones((3, 3), dtype=bool)
 
@@ -64,17 +64,9 @@ def wall_clearance(room_map: np.ndarray, walls: np.ndarray, voxel_size: float,
     (nx, ny) float64 ndarray [m]
         Clearance per cell (0 on obstacles).
     """
-    outside = np.asarray(room_map) < 0
-    holes, n = ndimage.label(outside)
-    small = np.zeros(n + 1, dtype=bool)
-    if n:
-        sizes = np.bincount(holes.ravel(), minlength=n + 1)
-        small = sizes * voxel_size ** 2 <= hole_area
-        border = np.unique(np.concatenate([holes[0], holes[-1], holes[:, 0], holes[:, -1]]))
-        small[border] = False
-        small[0] = False
-    obstacle = (outside & ~small[holes]) | walls
-    return ndimage.distance_transform_edt(~obstacle) * voxel_size
+    inside = (np.asarray(room_map) >= 0)[:, :, None]
+    filled = fill_enclosed_holes(inside, int(hole_area / voxel_size ** 2))[:, :, 0]
+    return ndimage.distance_transform_edt(filled & ~walls) * voxel_size
 
 
 def wall_edge_share(room_map: np.ndarray, walls: np.ndarray) -> float:
@@ -158,22 +150,13 @@ def clearance_seeds(clearance: np.ndarray, mask: np.ndarray, step: float, saddle
 def _grow_within(mask: np.ndarray, seeds: list[np.ndarray]) -> np.ndarray:
     """Seed per cell of ``mask``: the nearest along 8-neighbour paths within it (-1 unreached)."""
     cells = np.argwhere(mask)
-    index = np.full(mask.shape, -1, dtype=np.int64)
-    index[mask] = np.arange(len(cells))
     a, b = neighbour_pairs(cells)
-    step = np.hypot(*(cells[a] - cells[b]).T)
-    graph = symmetric_graph(len(cells), a, b, step)
-    sources = np.concatenate([index[s & mask] for s in seeds])
-    owner_of = np.concatenate([np.full(int((s & mask).sum()), k) for k, s in enumerate(seeds)])
-    _, _, nearest = csgraph.dijkstra(graph, indices=sources, min_only=True,
-                                     return_predecessors=True)
-    owner = np.full(len(cells), -1, dtype=np.int64)
-    reached = nearest >= 0
-    position = np.empty(len(cells), dtype=np.int64)
-    position[sources] = np.arange(len(sources))
-    owner[reached] = owner_of[position[nearest[reached]]]
+    graph = symmetric_graph(len(cells), a, b, np.hypot(*(cells[a] - cells[b]).T))
+    start = np.full(mask.shape, -1, dtype=np.int64)
+    for k, seed in enumerate(seeds):
+        start[seed & mask] = k
     out = np.full(mask.shape, -1, dtype=np.int64)
-    out[mask] = owner
+    out[mask], _ = grow_clusters(graph, start[mask])
     return out
 
 
@@ -212,8 +195,6 @@ def split_at_clearance_saddles(room_map: np.ndarray, walls: np.ndarray, voxel_si
         if box is None:
             continue
         mask = room[box] == label
-        if clearance[box][mask].max() < min_peak:
-            continue
         seeds = clearance_seeds(clearance[box], mask, voxel_size / 2.0, saddle_ratio, min_peak,
                                 min_persistence)
         if len(seeds) < 2:
