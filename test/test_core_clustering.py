@@ -544,12 +544,12 @@ def test_spaces_in_sight_through_a_door_wide_gap_stay_apart():
 
 
 def test_first_maximum_position_breaks_ties_by_c_order_like_brute_force():
-    from room_segmentation.core.clustering import _first_maximum_position
+    from room_segmentation.core.clustering import first_maximum_positions
 
     rng = np.random.default_rng(5)
     image = rng.integers(0, 4, size=(30, 40)).astype(np.float64) * 0.18   # many ties
     lab, n = ndimage.label(image >= 0.36)
-    got = _first_maximum_position(image, lab, ndimage.maximum(image, lab, np.arange(1, n + 1)))
+    got = first_maximum_positions(image, lab, ndimage.maximum(image, lab, np.arange(1, n + 1)))
     for c in range(1, n + 1):
         cells = np.argwhere(lab == c)                     # C order
         values = image[lab == c]

@@ -28,7 +28,7 @@ import numpy as np
 from scipy import ndimage
 
 from .cells import neighbour_pairs, symmetric_graph
-from .clustering import _first_maximum_position, grow_clusters
+from .clustering import first_maximum_positions, grow_clusters
 from .interior import fill_enclosed_holes
 
 _EIGHT = np.ones((3, 3), dtype=bool)
@@ -128,7 +128,7 @@ def clearance_seeds(clearance: np.ndarray, mask: np.ndarray, step: float, saddle
         nxt = []
         if born:
             peaks = np.atleast_1d(ndimage.maximum(values, lab, np.arange(1, n + 1)))
-            where = _first_maximum_position(values, lab, peaks)   # ties: the first, C order
+            where = first_maximum_positions(values, lab, peaks)   # ties: the first, C order
             nxt = [(float(peaks[c - 1]), where[c - 1], False) for c in born]
         for ks in members.values():
             if len(ks) == 1:

@@ -352,11 +352,11 @@ def cluster_persistence(feat: CellFeatures, graph, params,
                        ndimage.maximum(image, lab, idx), np.zeros(n + 1, dtype=bool))
         if prev is not None:
             # a representative cell of every previous component -> its parent now
-            reps = _first_maximum_position(image, prev.lab, prev.peak)
+            reps = first_maximum_positions(image, prev.lab, prev.peak)
             sight_reps = None
             if use_sight:
                 raw_peak = ndimage.maximum(raw_image, prev.lab, np.arange(1, len(prev.peak) + 1))
-                sight_reps = cell_index[tuple(np.transpose(_first_maximum_position(
+                sight_reps = cell_index[tuple(np.transpose(first_maximum_positions(
                     raw_image, prev.lab, raw_peak)))]
             parent = np.array([lab[r] for r in reps], dtype=np.int64)
             counts = np.bincount(parent, minlength=n + 1)
@@ -393,14 +393,29 @@ def cluster_persistence(feat: CellFeatures, graph, params,
     return grown
 
 
-def _first_maximum_position(image: np.ndarray, lab: np.ndarray, peak: np.ndarray
+def first_maximum_positions(image: np.ndarray, lab: np.ndarray, peak: np.ndarray
                             ) -> list[tuple]:
     """Position of the maximum of ``image`` in each component 1..n of ``lab``.
 
-    ``peak`` : (n,) is that maximum per component (``ndimage.maximum``). Ties go to the first
-    position in C order: ``ndimage.maximum_position`` breaks them by an unstable sort, whose
-    order depends on the CPU's vector instructions, and the PF map is full of ties (distances
-    in whole voxels, the cap).
+    Ties go to the first position in C order: ``ndimage.maximum_position`` breaks them by an
+    unstable sort, whose order depends on the CPU's vector instructions, and the PF map and the
+    wall clearance are full of ties (distances in whole voxels, the cap). The merge tree
+    (§3.3) and the clearance saddles (core/clearance.py) share this rule, so a room's most open
+    cell is the same on every machine.
+
+    Parameters
+    ----------
+    image : (H, W) ndarray
+        Values, e.g. the PF map [m].
+    lab : (H, W) int ndarray
+        Components 1..n; 0 is background.
+    peak : (n,) ndarray
+        The maximum of ``image`` in each component (``ndimage.maximum``).
+
+    Returns
+    -------
+    list of (i, j) tuples
+        One cell per component that has a cell, in component order.
     """
     top = np.zeros(len(peak) + 1)
     top[1:] = peak

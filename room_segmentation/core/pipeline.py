@@ -184,14 +184,7 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
         if not (cell_labels >= 0).any():
             raise SegmentationError('no room found')
         if params.clustering != 'paper':
-            walls = np.zeros(room_map.shape, dtype=bool)
-            if params.wall_line_min_length > 0:
-                walls = wall_lines.wall_columns(busy, s, params.wall_line_min_length)
-            room_map = clearance.split_at_clearance_saddles(
-                room_map, walls, s, params.clearance_saddle_ratio, params.pf_cap,
-                params.min_persistence, params.hole_fill_area)
-            if params.wall_line_min_length > 0:
-                room_map = _split_along_wall_lines(room_map, walls & (room_map < 0), dom, params)
+            room_map = _split_along_walls(room_map, busy, dom, params)
 
     with prof.stage('labeling'):
         if params.roofed_reach > 0:
@@ -281,9 +274,22 @@ def _renumbered(seg: Segmentation, offset: int) -> Segmentation:
         rooms=[dataclasses.replace(r, room_id=r.room_id + offset) for r in seg.rooms])
 
 
-def _split_along_wall_lines(room_map, walls, dom, params):
-    """Rooms split along the wall chains of dom1 and dom2 (core/wall_lines.py)."""
+def _split_along_walls(room_map, busy, dom, params):
+    """Rooms split at their clearance saddles, then along the wall chains of dom1 and dom2.
+
+    Both steps (core/clearance.py, core/wall_lines.py) read the same wall stacks; with
+    ``wall_line_min_length`` 0 there are none, and the clearance is to the outside floor only.
+    """
     s = params.voxel_size
+    with_lines = params.wall_line_min_length > 0
+    walls = (wall_lines.wall_columns(busy, s, params.wall_line_min_length) if with_lines
+             else np.zeros(room_map.shape, dtype=bool))
+    room_map = clearance.split_at_clearance_saddles(
+        room_map, walls, s, params.clearance_saddle_ratio, params.pf_cap,
+        params.min_persistence, params.hole_fill_area)
+    if not with_lines:
+        return room_map
+    walls &= room_map < 0
     chains = wall_lines.wall_chains(walls, dom, s, params.wall_line_min_length,
                                     params.wall_line_max_gap)
     return wall_lines.split_along_wall_lines(
