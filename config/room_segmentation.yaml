@@ -66,6 +66,8 @@ room_segmentation_node:
     vis_split_threshold: 0.8  # 'persistence' only: a shallow peak whose D_vis to its neighbours exceeds this is a room.
     pf_cap: 1.5  # 'persistence' only: PF above this counts as this (large rooms, clutter) [m]; 0 = off.
     clearance_saddle_ratio: 0.6  # 'persistence' only: a room whose wall clearance (distance to the nearest wall stack) peaks above pf_cap in two places is split where the clearance between them falls to at most this share of the lower peak (wide rooms joined by an opening the capped PF cannot see, core/clearance.py); 0 = off.
+    fragment_max_area: 6.0  # 'persistence' only: a segment smaller than this that touches at least two other segments, with at least fragment_open_share of its edge next to them, is a junction fragment (where rooms meet) and its cells go to the nearest of them (core/fragments.py) [m2]; 0 = off.
+    fragment_open_share: 0.45  # 'persistence' only: least share of a junction fragment's edge cells next to other segments (a closet's edge is mostly wall and one door).
     passage_width: 1.2  # 'persistence' only: a dead-end passage narrower than this leading off a wider room is a room of its own (see passage_min_length) [m]; 0 = off.
     passage_min_length: 2.0  # 'persistence' only: and when it reaches at least this far from the wider room [m].
     remote_distance: 1.0  # 'persistence' only: free space farther than this from every room seed that sees no seed's space is a room of its own (a corridor born with a room) [m]; 0 = off.

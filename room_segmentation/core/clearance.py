@@ -147,7 +147,7 @@ def clearance_seeds(clearance: np.ndarray, mask: np.ndarray, step: float, saddle
     return seeds
 
 
-def _grow_within(mask: np.ndarray, seeds: list[np.ndarray]) -> np.ndarray:
+def grow_within(mask: np.ndarray, seeds: list[np.ndarray]) -> np.ndarray:
     """Seed per cell of ``mask``: the nearest along 8-neighbour paths within it (-1 unreached)."""
     cells = np.argwhere(mask)
     a, b = neighbour_pairs(cells)
@@ -199,7 +199,7 @@ def split_at_clearance_saddles(room_map: np.ndarray, walls: np.ndarray, voxel_si
                                 min_persistence)
         if len(seeds) < 2:
             continue
-        owner = _grow_within(mask, seeds)
+        owner = grow_within(mask, seeds)
         sizes = np.bincount(owner[owner >= 0], minlength=len(seeds))
         keep = int(np.argmax(sizes))
         part = room[box]                              # a view

@@ -139,6 +139,8 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     'sight_narrowing_ratio': Interval(float, 0.0, 1.0),
     'pf_cap': Interval(float, 0.0, None),
     'clearance_saddle_ratio': Interval(float, 0.0, 1.0),
+    'fragment_max_area': Interval(float, 0.0, None),
+    'fragment_open_share': Interval(float, 0.0, 1.0),
     'passage_width': Interval(float, 0.0, 10.0),
     'passage_min_length': Interval(float, 0.0, None),
     'remote_distance': Interval(float, 0.0, None),
@@ -305,6 +307,14 @@ class SegmentationParams:
     peaks above pf_cap in two places is split where the clearance between them falls to at
     most this share of the lower peak (wide rooms joined by an opening the capped PF cannot
     see, core/clearance.py); 0 = off."""
+    fragment_max_area: float = 6.0
+    """'persistence' only: a segment smaller than this that touches at least two other
+    segments, with at least fragment_open_share of its edge next to them, is a junction
+    fragment (where rooms meet) and its cells go to the nearest of them (core/fragments.py)
+    [m2]; 0 = off."""
+    fragment_open_share: float = 0.45
+    """'persistence' only: least share of a junction fragment's edge cells next to other
+    segments (a closet's edge is mostly wall and one door)."""
     passage_width: float = 1.2
     """'persistence' only: a dead-end passage narrower than this leading off a wider room is a
     room of its own (see passage_min_length) [m]; 0 = off."""

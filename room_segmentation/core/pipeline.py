@@ -15,6 +15,7 @@ from . import (
     clearance,
     clustering,
     directions,
+    fragments,
     free_space,
     interior,
     labeling,
@@ -185,6 +186,8 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
             raise SegmentationError('no room found')
         if params.clustering != 'paper':
             room_map = _split_along_walls(room_map, busy, dom, params)
+            room_map = fragments.dissolve_junction_fragments(
+                room_map, s, params.fragment_max_area, params.fragment_open_share)
 
     with prof.stage('labeling'):
         if params.roofed_reach > 0:
