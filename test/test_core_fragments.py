@@ -121,3 +121,13 @@ def test_ids_are_renumbered_in_order_after_a_fragment_goes():
 def test_out_of_range_fragment_parameters_name_themselves(name, value):
     with pytest.raises(ValueError, match=name):
         SegmentationParams(**{name: value})
+
+
+def test_a_map_of_fragments_only_is_left_as_it_is():
+    room = np.full((12, 12), -1, dtype=np.int64)     # four 0.8 m squares meeting in a cross
+    room[1:6, 1:6] = 0
+    room[1:6, 6:11] = 1
+    room[6:11, 1:6] = 2
+    room[6:11, 6:11] = 3
+    assert junction_fragments(room, S, 6.0, 0.45) == [0, 1, 2, 3]
+    np.testing.assert_array_equal(_dissolve(room), room)     # no room to give them to

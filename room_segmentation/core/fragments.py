@@ -14,7 +14,8 @@ to the touching room nearest to it along 8-neighbour paths through the fragments
 fragment is cut where the rooms on either side are equally far). The paper has no such step;
 its variant (``clustering='paper'``) never runs it.
 
-Measured on the benchmark suites: docs/evaluation.md, "Junction fragments".
+Measured on the benchmark suites: docs/evaluation.md, the junction-fragment row of the change
+table (section "Quality bars") and the table of its thresholds below it.
 """
 
 from __future__ import annotations
