@@ -27,8 +27,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from .cells import neighbour_pairs, symmetric_graph
-from .clustering import first_maximum_positions, grow_clusters
+from .clustering import first_maximum_positions, grow_within
 from .interior import fill_enclosed_holes
 
 _EIGHT = np.ones((3, 3), dtype=bool)
@@ -145,19 +144,6 @@ def clearance_seeds(clearance: np.ndarray, mask: np.ndarray, step: float, saddle
                 nxt.append(live[best])
         live, prev = nxt, lab
     return seeds
-
-
-def grow_within(mask: np.ndarray, seeds: list[np.ndarray]) -> np.ndarray:
-    """Seed per cell of ``mask``: the nearest along 8-neighbour paths within it (-1 unreached)."""
-    cells = np.argwhere(mask)
-    a, b = neighbour_pairs(cells)
-    graph = symmetric_graph(len(cells), a, b, np.hypot(*(cells[a] - cells[b]).T))
-    start = np.full(mask.shape, -1, dtype=np.int64)
-    for k, seed in enumerate(seeds):
-        start[seed & mask] = k
-    out = np.full(mask.shape, -1, dtype=np.int64)
-    out[mask], _ = grow_clusters(graph, start[mask])
-    return out
 
 
 def split_at_clearance_saddles(room_map: np.ndarray, walls: np.ndarray, voxel_size: float,

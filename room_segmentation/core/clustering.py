@@ -216,6 +216,35 @@ def grow_clusters(graph, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return grown, dist
 
 
+def grow_within(mask: np.ndarray, seeds: list[np.ndarray]) -> np.ndarray:
+    """Seed per cell of ``mask``: the nearest along 8-neighbour paths within it (-1 unreached).
+
+    :func:`grow_clusters` on the 2D cell image, with step lengths 1 and sqrt(2) cells; the
+    clearance saddles and the junction fragments grow their parts with it.
+
+    Parameters
+    ----------
+    mask : (nx, ny) bool ndarray
+        Cells to grow over.
+    seeds : list of (nx, ny) bool ndarray
+        Seed k's cells (those outside ``mask`` are ignored).
+
+    Returns
+    -------
+    (nx, ny) int64 ndarray
+        Seed index per cell of ``mask``, -1 elsewhere and where no seed is reached.
+    """
+    cells = np.argwhere(mask)
+    a, b = neighbour_pairs(cells)
+    graph = symmetric_graph(len(cells), a, b, np.hypot(*(cells[a] - cells[b]).T))
+    start = np.full(mask.shape, -1, dtype=np.int64)
+    for k, seed in enumerate(seeds):
+        start[seed & mask] = k
+    out = np.full(mask.shape, -1, dtype=np.int64)
+    out[mask], _ = grow_clusters(graph, start[mask])
+    return out
+
+
 def merge_small_clusters(graph, labels: np.ndarray, min_cells: int) -> np.ndarray:
     """Dissolve clusters with fewer than ``min_cells`` cells into their neighbours.
 

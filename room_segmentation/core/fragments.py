@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from .clearance import grow_within
+from .clustering import grow_within
 
 
 def edge_census(room_map: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -119,8 +119,8 @@ def dissolve_junction_fragments(room_map: np.ndarray, voxel_size: float, max_are
     if not fragments:
         return room.astype(np.int32)
     inside = np.isin(room, fragments)
-    ring = ndimage.binary_dilation(inside, structure=np.ones((3, 3), bool)) & ~inside
-    ring &= room >= 0
+    ring = ndimage.binary_dilation(inside, structure=np.ones((3, 3), bool))
+    ring &= ~inside & (room >= 0)
     mask = inside | ring
     owners = np.unique(room[ring])
     seeds = [ring & (room == r) for r in owners]
@@ -128,7 +128,4 @@ def dissolve_junction_fragments(room_map: np.ndarray, voxel_size: float, max_are
     reached = inside & (grown >= 0)
     room[reached] = owners[grown[reached]]
     ids = np.unique(room[room >= 0])
-    lookup = np.full(int(ids.max()) + 1, -1, dtype=np.int64)
-    lookup[ids] = np.arange(len(ids))
-    out = np.where(room >= 0, lookup[np.maximum(room, 0)], -1)
-    return out.astype(np.int32)
+    return np.where(room >= 0, np.searchsorted(ids, room), -1).astype(np.int32)
