@@ -14,7 +14,7 @@ from room_segmentation.core.noise import (
     noise_points,
     noise_statistics,
 )
-from room_segmentation.core.voxel_grid import make_grid, voxel_indices
+from room_segmentation.core.voxel_grid import cell_keys, make_grid, voxel_indices
 from room_segmentation.simulation import office_building, simulate
 
 
@@ -105,14 +105,20 @@ def test_a_sparse_cloud_is_not_taken_for_noise():
     assert not noisy.any() and cell == 0.0
 
 
+def _two_rooms_with_uniform_noise(seed, step, share):
+    """The two-room surfaces sampled ``step`` apart, with ``share`` of uniform points added."""
+    surface, _ = two_room_cloud(seed=seed, step=step)
+    rng = np.random.default_rng(seed)
+    noise = rng.uniform(surface.min(axis=0), surface.max(axis=0),
+                        (int(len(surface) * share), 3))
+    cloud = np.vstack([surface, noise])
+    return surface, cloud, make_grid(cloud, 0.18, 10**7)
+
+
 def test_dense_noise_is_found_on_half_voxels():
     # a dense scan (about 40 points per busy voxel) with 2 % uniform points: the noise voxels
     # touch each other, so few are lone at the voxel size; on cells of half a voxel they are
-    surface, _ = two_room_cloud(seed=4, step=0.02)
-    rng = np.random.default_rng(4)
-    noise = rng.uniform(surface.min(axis=0), surface.max(axis=0), (len(surface) // 50, 3))
-    cloud = np.vstack([surface, noise])
-    grid = make_grid(cloud, 0.18, 10**7)
+    surface, cloud, grid = _two_rooms_with_uniform_noise(4, 0.02, 0.02)
     point_voxel = voxel_indices(grid, cloud)
     share, mean_points = noise_statistics(cell_counts(grid.shape, point_voxel), len(cloud))
     assert share < 0.02 and mean_points > 20
@@ -125,6 +131,22 @@ def test_dense_noise_is_found_on_half_voxels():
     clean_voxel = voxel_indices(grid, surface)
     clean, cell = noise_points(surface, grid.origin, 0.18, grid.shape, clean_voxel, 0.02, 5.0)
     assert not clean.any() and cell == 0.0
+
+
+def test_noise_that_dilutes_the_half_voxels_is_found_by_the_surfaces_density():
+    # 10 % uniform points in a small building: on half voxels the noise cells are lone, but
+    # so many that the busy half voxels hold fewer than 5 points on average; the cells that
+    # hold more than two (the surfaces) hold more than 5, so the noise is found there
+    surface, cloud, grid = _two_rooms_with_uniform_noise(5, 0.04, 0.1)
+    fine = tuple(2 * d for d in grid.shape)
+    halves = cell_counts(fine, cell_keys(cloud, grid.origin, 0.09, fine))
+    share, mean_points = noise_statistics(halves, len(cloud))
+    assert share > 0.08 and mean_points < 5.0 and halves[halves > 2].mean() > 5.0
+    noisy, cell = noise_points(cloud, grid.origin, 0.18, grid.shape, voxel_indices(grid, cloud),
+                               0.02, 5.0)
+    assert cell == pytest.approx(0.09)
+    assert noisy[len(surface):].mean() > 0.5
+    assert noisy[:len(surface)].mean() < 0.001
 
 
 @pytest.mark.slow

@@ -31,10 +31,15 @@ noise point per three voxels: 1 % of the points of a 28.8 M-point scan), few of 
 a cloud that is not noisy at the voxel size, but whose voxels are often sparse (at least
 ``FINER_MIN_SPARSE_SHARE`` of them hold a point or two), is looked at again on cells of half the
 voxel size, where the noise is eight times sparser and a dense scan's surfaces still dense, and
-then on cells of a quarter (:func:`noise_points`), as long as the busy cells hold at least
-``min_density`` points on average. A sparse stretch of surface falls apart into lone cells as
-the cells shrink, so the share of lone cells asked for grows with the cell's face: four times
-``lone_share`` on half voxels, sixteen times on quarters. Clouds that are not noisy at any of
+then on cells of a quarter (:func:`noise_points`), as long as the busy cells of the last size
+hold at least ``min_density`` points on average. A sparse stretch of surface falls apart into
+lone cells as the cells shrink, so the share of lone cells asked for grows with the cell's
+face: four times ``lone_share`` on half voxels, sixteen times on quarters. On the finer cells
+the density asked for is that of the cells holding more than ``SPARSE_MAX_POINTS`` points
+(the surfaces): noise dense enough to need them fills so many finer cells with a point each
+that the mean over all busy cells falls below ``min_density`` (20 % of uniform points in a
+300 k-point scan of synthetic_00: 2.9 points per busy half voxel, 6.9 in those holding more
+than two), while a clean scan's surfaces stay dense. Clouds that are not noisy at any of
 these sizes keep their occupancy exactly, so the step changes nothing on the benchmark's scans.
 """
 
@@ -162,10 +167,19 @@ def noise_cells(counts: np.ndarray, n_points: int, lone_share: float,
 
 
 def _noise_test(counts: np.ndarray, n_points: int, lone_share: float,
-                min_density: float) -> tuple[np.ndarray | None, float]:
-    """The noise cells of a noisy grid (None for a grid that is not) and its mean points."""
+                min_density: float, surface: bool = False) -> tuple[np.ndarray | None, float]:
+    """The noise cells of a noisy grid (None for a grid that is not) and its mean points.
+
+    ``surface``: the density gate reads the mean points of the cells holding more than
+    ``SPARSE_MAX_POINTS`` (used on the finer cells, module docstring) instead of the mean
+    over all busy cells.
+    """
     share, mean_points = noise_statistics(counts, n_points)
-    if share < lone_share or mean_points < min_density:
+    density = mean_points
+    if surface:
+        dense = counts[counts > SPARSE_MAX_POINTS]
+        density = float(dense.mean()) if len(dense) else 0.0
+    if share < lone_share or density < min_density:
         return None, mean_points
     return _sparse_in_mid_air(counts, min_density), mean_points
 
@@ -235,7 +249,8 @@ def noise_points(points: np.ndarray, origin: np.ndarray, voxel_size: float,
         # cells grows about as the cell's face shrinks (clean scans: up to 1.0 % of the voxels,
         # up to 4.8 % of the half voxels), so the share asked for grows as k**2
         noisy, mean_points = _noise_test(cell_counts(fine, key), n,
-                                         min(1.0, lone_share * k * k), min_density)
+                                         min(1.0, lone_share * k * k), min_density,
+                                         surface=True)
         if noisy is not None:
             return noisy.ravel()[key], voxel_size / k
         # a busy cell holds at least one busy cell of half its edge, so the finer grid's mean
