@@ -56,7 +56,7 @@ room_segmentation_node:
     hdbscan_min_samples: 8  # HDBSCAN min_samples.
     neighbourhood_radius: 0.75  # Radius of the sparse neighbourhood graph on which Eq. (2) is evaluated [m].
     merge_distance: 3.0  # Leftover cells farther than this Eq. (2) path length from every cluster start a new one.
-    min_room_area: 1.0  # Rooms smaller than this floor area are merged into their neighbour [m2].
+    min_room_area: 0.75  # Rooms smaller than this floor area are merged into their neighbour [m2]. The area is that of the interior cells, which stop about a voxel short of the walls: a closet of 1.4 x 1.4 m (2 m2) has about 1.1 m2 of them, so 1 m2 lost the closets of some scan draws.
     saddle_ratio: 0.8  # 'persistence' only: two PF peaks are separate rooms when saddle < ratio * lower peak.
     min_persistence: 0.25  # 'persistence' only: and when lower peak - saddle exceeds this [m].
     vis_merge_threshold: 0.0  # 'persistence' only: peaks whose D_vis (Eq. (3)) is below this are one room; 0 = off.

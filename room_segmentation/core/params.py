@@ -282,8 +282,10 @@ class SegmentationParams:
     """Radius of the sparse neighbourhood graph on which Eq. (2) is evaluated [m]."""
     merge_distance: float = 3.0
     """Leftover cells farther than this Eq. (2) path length from every cluster start a new one."""
-    min_room_area: float = 1.0
-    """Rooms smaller than this floor area are merged into their neighbour [m2]."""
+    min_room_area: float = 0.75
+    """Rooms smaller than this floor area are merged into their neighbour [m2]. The area is that
+    of the interior cells, which stop about a voxel short of the walls: a closet of 1.4 x 1.4 m
+    (2 m2) has about 1.1 m2 of them, so 1 m2 lost the closets of some scan draws."""
     saddle_ratio: float = 0.8
     """'persistence' only: two PF peaks are separate rooms when saddle < ratio * lower peak."""
     min_persistence: float = 0.25
