@@ -137,3 +137,19 @@ def two_room_cloud(seed=0, step=0.05, jitter=0.005):
     points = np.concatenate(parts)
     room = np.where(points[:, 0] < 3.9, 0, np.where(points[:, 0] > 4.1, 1, -1))
     return points, room
+
+
+def box_surfaces(lo, hi, rng, step=0.1, faces=('floor', 'ceiling', 'walls')):
+    """Points on the faces of the box [lo, hi] (floor = z lo, ceiling = z hi, four walls)."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    ex, ey, ez = np.diag(hi - lo)
+    parts = []
+    if 'floor' in faces:
+        parts.append(_grid_on_rectangle(lo, ex, ey, step, rng, 0.005))
+    if 'ceiling' in faces:
+        parts.append(_grid_on_rectangle(lo + ez, ex, ey, step, rng, 0.005))
+    if 'walls' in faces:
+        for origin, u in ((lo, ex), (lo + ey, ex), (lo, ey), (lo + ex, ey)):
+            parts.append(_grid_on_rectangle(origin, u, ez, step, rng, 0.005))
+    return np.vstack(parts)
+

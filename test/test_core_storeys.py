@@ -1,6 +1,6 @@
 """Storey detection in front of §3.1, and the stray-cluster filter of the voxelization."""
 
-from core_fixtures import _grid_on_rectangle, two_room_cloud
+from core_fixtures import box_surfaces, two_room_cloud
 import numpy as np
 import pytest
 
@@ -241,21 +241,6 @@ def test_slab_split_between_ceiling_and_floor_bands():
     assert storeys._slab_split(ceiling, 2.2, 2.9, 2.72) == pytest.approx(2.72)
 
 
-def _box_surfaces(lo, hi, rng, step=0.1, faces=('floor', 'ceiling', 'walls')):
-    """Points on the faces of the box [lo, hi] (floor = z lo, ceiling = z hi, four walls)."""
-    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    ex, ey, ez = np.diag(hi - lo)
-    parts = []
-    if 'floor' in faces:
-        parts.append(_grid_on_rectangle(lo, ex, ey, step, rng, 0.005))
-    if 'ceiling' in faces:
-        parts.append(_grid_on_rectangle(lo + ez, ex, ey, step, rng, 0.005))
-    if 'walls' in faces:
-        for origin, u in ((lo, ex), (lo + ey, ex), (lo, ey), (lo + ex, ey)):
-            parts.append(_grid_on_rectangle(origin, u, ez, step, rng, 0.005))
-    return np.vstack(parts)
-
-
 def test_a_storey_overhanging_the_one_below_is_found(one_storey):
     # the upper storey is moved 7 m along the 8 m building: 1 m of it stands on the lower one
     # (7 % of the footprint: too little to be found by its stacked runs alone), the rest has
@@ -274,11 +259,11 @@ def test_solid_blocks_in_a_tall_hall_are_no_storey():
     # from the outside only: nothing lies under their tops, and the hall's air beside them
     # reaches the tops from the side, so they are no overhanging storey
     rng = np.random.default_rng(4)
-    hall = _box_surfaces([0, 0, 0], [8, 6, 6], rng)
+    hall = box_surfaces([0, 0, 0], [8, 6, 6], rng)
     blocks = [([0.5, 1.0, 0.0], [3.5, 5.0, 2.4]), ([4.5, 1.0, 0.0], [7.5, 5.0, 2.4])]
     under = np.zeros(len(hall), dtype=bool)
     for lo, hi in blocks:
         under |= ((hall[:, 2] < 0.05) & (hall[:, 0] > lo[0]) & (hall[:, 0] < hi[0])
                   & (hall[:, 1] > lo[1]) & (hall[:, 1] < hi[1]))
-    tops = [_box_surfaces(lo, hi, rng, faces=('ceiling', 'walls')) for lo, hi in blocks]
+    tops = [box_surfaces(lo, hi, rng, faces=('ceiling', 'walls')) for lo, hi in blocks]
     assert _detect(np.vstack([hall[~under]] + tops)).count == 1

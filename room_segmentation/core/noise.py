@@ -175,11 +175,13 @@ def _noise_test(counts: np.ndarray, n_points: int, lone_share: float,
     over all busy cells.
     """
     share, mean_points = noise_statistics(counts, n_points)
+    if share < lone_share:
+        return None, mean_points
     density = mean_points
-    if surface:
+    if surface:                                   # only on a grid with enough lone cells
         dense = counts[counts > SPARSE_MAX_POINTS]
         density = float(dense.mean()) if len(dense) else 0.0
-    if share < lone_share or density < min_density:
+    if density < min_density:
         return None, mean_points
     return _sparse_in_mid_air(counts, min_density), mean_points
 

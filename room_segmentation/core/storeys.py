@@ -142,7 +142,6 @@ def _overhanging_floors(lowest_level: np.ndarray, occupied: np.ndarray, levels: 
     from scipy import ndimage
 
     nz = occupied.shape[2]
-    counts = np.zeros(nz, dtype=np.int64)
     taken = np.zeros(lowest_level.shape, dtype=bool)
     eight = np.ones((3, 3), dtype=bool)
     for z in levels[levels >= 2]:
@@ -162,8 +161,13 @@ def _overhanging_floors(lowest_level: np.ndarray, occupied: np.ndarray, levels: 
         keep = (share < LATERAL_MAX_SHARE) & (area >= MIN_OVERHANG_AREA)
         keep[0] = False
         taken |= keep[pieces]
-    counts += np.bincount(lowest_level[taken], minlength=nz)[:nz]
-    return counts
+    return np.bincount(lowest_level[taken], minlength=nz).astype(np.int64)
+
+
+def _peak_near(counts: np.ndarray, z: int) -> int:
+    """The level within one of ``z`` where ``counts`` (per level) is highest (ties: lowest)."""
+    lo = max(0, z - 1)
+    return lo + int(np.argmax(counts[lo:z + 2]))
 
 
 def find_storeys(points: np.ndarray, occupied: np.ndarray, z0: float, voxel_size: float,
@@ -204,8 +208,7 @@ def find_storeys(points: np.ndarray, occupied: np.ndarray, z0: float, voxel_size
                                    >= max(1.0, min_share * footprint))
     ground = starts - stacked                      # runs with no room-high run below them
     if len(ground_floors):
-        z = int(ground_floors[0])
-        floor_level = max(0, z - 1) + int(np.argmax(lowest[max(0, z - 1):z + 2]))
+        floor_level = _peak_near(lowest, int(ground_floors[0]))
     else:
         floor_level = int(np.argmax(ground)) if ground.any() else 0
     # an upper storey's floor: runs over another room-high run, and, a storey height or more
@@ -219,8 +222,7 @@ def find_storeys(points: np.ndarray, occupied: np.ndarray, z0: float, voxel_size
     for z in np.argsort(-window, kind='stable'):
         if footprint == 0 or window[z] < min_share * footprint:
             break
-        z = int(z)
-        z = z - 1 + int(np.argmax(upper[max(0, z - 1):z + 2])) if z > 0 else z
+        z = _peak_near(upper, int(z))
         if all(abs(z - lv) >= min_run for lv in levels + [floor_level]):
             levels.append(z)
     levels.sort()
