@@ -75,10 +75,14 @@ def test_uniform_noise_cells_are_found_and_surface_voxels_kept():
     counts, n = _counts(cloud, grid)
     drop = noise_cells(counts, n, 0.02, 5.0)
     # exactly the busy voxels of at most 2 points whose 26 neighbours hold fewer than
-    # 2 * min_density points go
+    # 2 * min_density points go; so few of them that a voxel expects fewer than one among its
+    # 26 neighbours, only those with at most one busy neighbour
     busy = counts > 0
-    around = ndimage.convolve(counts.astype(int), np.ones((3, 3, 3), int), mode='constant')
+    box = np.ones((3, 3, 3), int)
+    around = ndimage.convolve(counts.astype(int), box, mode='constant')
     expected = busy & (counts <= 2) & (around - counts < 10)
+    assert 26 * expected.mean() < 1.0
+    expected &= ndimage.convolve(busy.astype(int), box, mode='constant') <= 2
     np.testing.assert_array_equal(drop, expected)
     # most noise voxels in mid-air (no surface voxel among the 26 around) are such; those
     # touching a surface stay, where they thicken it by a voxel
@@ -165,3 +169,32 @@ def test_uniform_noise_does_not_add_rooms():
     # without the step the noise makes pockets and pieces of rooms
     raw = segment_rooms(cloud, SegmentationParams(noise_lone_share=0.0))
     assert raw.n_rooms > 4
+
+
+def test_sparse_walls_of_a_cloud_with_sparse_noise_are_kept():
+    # dense floor and ceiling, walls with a point or two per voxel (as in an extruded map's
+    # scan), 0.5 % of uniform points in a box a little larger than the building: the cloud
+    # is noisy, and the sparse wall voxels, which continue in busy neighbours along the wall,
+    # stay, while the noise voxels in mid-air go
+    surface, _ = two_room_cloud(seed=6, step=0.03)
+    rng = np.random.default_rng(6)
+    on_wall = (surface[:, 2] > 0.1) & (surface[:, 2] < 2.4)
+    surface = surface[~on_wall | (rng.random(len(surface)) < 1 / 40)]
+    lo, hi = surface.min(axis=0) - 1.5, surface.max(axis=0) + 1.5
+    cloud = np.vstack([surface, rng.uniform(lo, hi, (len(surface) // 200, 3))])
+    grid = make_grid(cloud, 0.18, 10**7)
+    clean_counts, _ = _counts(surface, grid)
+    counts, n = _counts(cloud, grid)
+    share, mean_points = noise_statistics(counts, n)
+    assert share > 0.02 and mean_points > 5.0              # taken for noisy
+    drop = noise_cells(counts, n, 0.02, 5.0)
+    walls = clean_counts > 0
+    walls[:, :, :2] = walls[:, :, -2:] = False
+    sparse_walls = walls & (clean_counts <= 2)
+    assert sparse_walls.sum() > 300
+    assert drop[sparse_walls].mean() < 0.05
+    mid_air = (counts > 0) & (_box_sum(clean_counts > 0, np.uint8) == 0)
+    assert mid_air.sum() > 50 and drop[mid_air].mean() > 0.95
+    # the rule without the neighbour count (denser noise) takes most of these walls too
+    around = _box_sum(counts, np.uint16) - counts
+    assert ((counts <= 2) & (around < 10))[sparse_walls].mean() > 0.4

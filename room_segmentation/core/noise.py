@@ -24,7 +24,14 @@ points each or more, while a noise cell in mid-air has none. (A first version as
 than twice the cloud's own mean instead: in the extruded ROSE2 maps, whose walls are sparse in
 a cloud of 11-14 points per busy voxel, that took the walls with the noise and lost 8-24 points
 of IoU at 0.5-2 % of noise. Asking for only one busy neighbour at most kept those walls but left
-most of the noise of the dense scans.)
+most of the noise of the dense scans.) On voxels the two are combined where the noise is sparse:
+when the sparse cells in mid-air are so few that a noise voxel expects fewer than
+``SPARSE_NOISE_MAX_NEIGHBOURS`` (one) of them among its 26 neighbours (26 times their share of
+the grid's cells, an upper bound of the noise's, since sparse stretches of surface count too),
+a noise voxel seldom touches another (two or more: under 26 %), while a sparse stretch of wall
+continues in at least two busy neighbours along it. Then only the sparse cells with at most one
+busy neighbour go. Denser noise touches itself, and all the sparse cells in mid-air go; on the
+finer cells (below) the surfaces are dense, so the rule is not needed there.
 
 The cells are the voxels first. When the noise is dense enough that its voxels touch (about one
 noise point per three voxels: 1 % of the points of a 28.8 M-point scan), few of them are lone;
@@ -57,6 +64,10 @@ FINER_MIN_SPARSE_SHARE = 0.1
 ``SPARSE_MAX_POINTS`` points: noise dense enough that its voxels touch fills many voxels with a
 point or two (19-77 % of the busy voxels in the dense noisy scans measured), a clean dense scan
 few (3.5-6.3 %), so the finer looks cost it nothing."""
+SPARSE_NOISE_MAX_NEIGHBOURS = 1.0
+"""On voxels, when a noise cell expects fewer than this many sparse cells in mid-air among its 26
+neighbours (26 times their share of the grid's cells), a sparse cell with two busy neighbours or
+more is taken for a sparse stretch of surface and kept (module docstring)."""
 MAX_FINE_CELLS = 1 << 26
 """Largest grid of finer cells looked at (a byte each, and twice that for the sums)."""
 
@@ -183,14 +194,27 @@ def _noise_test(counts: np.ndarray, n_points: int, lone_share: float,
         density = float(dense.mean()) if len(dense) else 0.0
     if density < min_density:
         return None, mean_points
-    return _sparse_in_mid_air(counts, min_density), mean_points
+    return _sparse_in_mid_air(counts, min_density, voxels=not surface), mean_points
 
 
-def _sparse_in_mid_air(counts: np.ndarray, min_density: float) -> np.ndarray:
-    """Busy cells of at most SPARSE_MAX_POINTS points whose neighbours hold few points (bool)."""
+def _sparse_in_mid_air(counts: np.ndarray, min_density: float,
+                       voxels: bool = True) -> np.ndarray:
+    """The noise cells of a noisy grid (module docstring), as a bool array.
+
+    Busy cells of at most SPARSE_MAX_POINTS points whose 26 neighbours hold fewer than
+    ``SPARSE_NEIGHBOUR_FACTOR * min_density`` points. On voxels (``voxels``), when these
+    cells are so few that a cell of noise expects fewer than
+    :data:`SPARSE_NOISE_MAX_NEIGHBOURS` of them among its 26 neighbours, only those with at
+    most one busy neighbour: the others continue a sparse surface.
+    """
+    busy = counts > 0
     around = _box_sum(counts, np.uint16) - counts
-    return ((counts > 0) & (counts <= SPARSE_MAX_POINTS)
-            & (around < SPARSE_NEIGHBOUR_FACTOR * min_density))
+    sparse = (busy & (counts <= SPARSE_MAX_POINTS)
+              & (around < SPARSE_NEIGHBOUR_FACTOR * min_density))
+    expected = 26.0 * np.count_nonzero(sparse) / sparse.size
+    if voxels and expected < SPARSE_NOISE_MAX_NEIGHBOURS:
+        sparse &= _box_sum(busy, np.uint8) <= 2          # itself and at most one neighbour
+    return sparse
 
 
 def noise_points(points: np.ndarray, origin: np.ndarray, voxel_size: float,
