@@ -5,12 +5,12 @@ from __future__ import annotations
 import argparse
 
 from room_segmentation.evaluation.commands import _params
-from room_segmentation.evaluation.suites import build_suite
+from room_segmentation.evaluation.suites import SUITES, build_suite
 
 
 def add_case_arguments(ap: argparse.ArgumentParser, suite: str, maps: str | None) -> None:
     """``--suite``, ``--maps`` (None: all), ``--data``, ``--config`` and ``--param``."""
-    ap.add_argument('--suite', default=suite, choices=('synthetic', 'ipa', 'rose2'))
+    ap.add_argument('--suite', default=suite, choices=SUITES)
     ap.add_argument('--maps', default=maps,
                     help='comma-separated case names of the suite'
                     + ('' if maps else ' (default: all)'))

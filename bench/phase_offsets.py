@@ -26,6 +26,8 @@ import time
 
 import numpy as np
 
+from room_segmentation.evaluation.suites import SUITES
+
 OFFSETS = ((0.0, 0.0), (0.5, 0.0), (0.0, 0.5), (0.5, 0.5))
 """Moves of the walls phase [voxels], x and y; the first is the default grid."""
 LABELS = ('walls phase (default)', '+ half a voxel in x', '+ half a voxel in y',
@@ -99,7 +101,7 @@ def table(results: list[dict]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('suite', choices=('synthetic', 'ipa', 'rose2'))
+    ap.add_argument('suite', choices=SUITES)
     ap.add_argument('--scan-seed', type=int, default=0)
     ap.add_argument('--jobs', type=int, default=2)
     ap.add_argument('--data', default=None, help='data folder of the map suites')

@@ -215,3 +215,20 @@ def test_quality_bars_compare_the_unrounded_mean():
     assert verdict == {'precision_micro': True, 'recall_micro': False, 'iou_mean_gt': False}
     summary = summarize([result(78.0), result(78.0)])
     assert {key: ok for key, _, _, _, ok in check_bars('rose2', summary)}['iou_mean_gt']
+
+
+def test_ipa_trashbin_suite_scans_every_map_as_the_ipa_suite_does():
+    from room_segmentation.evaluation.suites import IPA_MAPS, IPA_VARIANTS_LEFT_OUT, build_suite
+
+    ipa = {c.name: c for c in build_suite('ipa', data='/nonexistent')}
+    bins = {c.name: c for c in build_suite('ipa_trashbins', data='/nonexistent')}
+    assert len(ipa) == 2 * len(IPA_MAPS) and len(bins) == 2 * len(IPA_MAPS) - 2
+    assert not set(bins) & set(IPA_VARIANTS_LEFT_OUT)
+    for name, case in bins.items():
+        base = name.replace('_trashbins', '')
+        assert case.suite == 'ipa_trashbins' and 'trashbins' in case.tags
+        assert case.load.map_path.name == f'{name}.png'
+        # the same ground truth and scan draw as the map without bins
+        assert case.load.gt_path == ipa[base].load.gt_path
+        assert case.load.seed == ipa[base].load.seed
+        assert ('furnished' in case.tags) == ('furnished' in ipa[base].tags)

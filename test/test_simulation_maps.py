@@ -226,3 +226,19 @@ def test_benchmark_map_loader_density_and_scan_draw(tmp_path):
     np.testing.assert_array_equal(other.gt_raster, base.gt_raster)
     assert len(other.points) == pytest.approx(len(base.points), rel=0.02)
     assert not np.allclose(other.points[:500], base.points[:500])
+
+
+@pytest.mark.skipif(not (DATA / 'ipa_room_segmentation').is_dir(),
+                    reason='shared data not present')
+def test_the_ipa_variant_left_out_is_drawn_at_another_scale():
+    from room_segmentation.evaluation.suites import IPA_VARIANTS_LEFT_OUT
+
+    folder = DATA / 'ipa_room_segmentation' / 'test_maps'
+    name = 'lab_b_scan_furnitures_trashbins'
+    assert 'scale' in IPA_VARIANTS_LEFT_OUT[name]
+    small = np.array(Image.open(folder / f'{name}.png')).shape[:2]
+    gt = np.array(Image.open(folder / 'lab_b_scan_gt_segmentation.png')).shape[:2]
+    assert np.allclose(np.divide(small, gt), 2 / 3, atol=0.005)
+    with pytest.raises(ValueError, match='differ'):
+        extrude_map(folder / f'{name}.png', folder / 'lab_b_scan_gt_segmentation.png', 'ipa')
+    assert not (folder / 'lab_d_scan_furnitures_trashbins.png').exists()

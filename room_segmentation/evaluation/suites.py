@@ -4,6 +4,9 @@
   sloped ceilings; 6 heavily cluttered; 3 with missing tripods; 14 turned by a non-axis yaw),
   ray-cast with :mod:`room_segmentation.simulation`.
 * ``ipa``: the 20 ipa_room_segmentation floor plans, plain and furnished (40 cases).
+* ``ipa_trashbins``: the same plans with trash bins drawn in, plain and furnished (39 cases:
+  :data:`IPA_VARIANTS_LEFT_OUT`), scored against the same ground truth and scanned with the same
+  seeds as ``ipa``: figures on maps the parameters were never looked at on.
 * ``rose2``: the 4 ROSE2 laser-SLAM maps.
 
 Map cases read ``DATA/ipa_room_segmentation/test_maps`` and ``DATA/rose2_luperto/full_maps``
@@ -20,7 +23,7 @@ from typing import Callable
 
 import numpy as np
 
-SUITES = ('synthetic', 'ipa', 'rose2')
+SUITES = ('synthetic', 'ipa', 'rose2', 'ipa_trashbins')
 
 IPA_MAPS = (
     'Freiburg101_scan', 'Freiburg52_scan', 'Freiburg79_scan', 'NLB', 'lab_a_scan', 'lab_b_scan',
@@ -28,6 +31,20 @@ IPA_MAPS = (
     'office_c', 'office_d', 'office_e', 'office_f', 'office_g', 'office_h', 'office_i',
 )
 """The 20 ipa maps with a ``<name>_gt_segmentation.png``."""
+
+IPA_VARIANTS = {
+    'ipa': (('', ('plain',)), ('_furnitures', ('furnished',))),
+    'ipa_trashbins': (('_trashbins', ('trashbins',)),
+                      ('_furnitures_trashbins', ('furnished', 'trashbins'))),
+}
+"""ipa suite -> (file name suffix, tags) of its variants of every map in :data:`IPA_MAPS`."""
+
+IPA_VARIANTS_LEFT_OUT = {
+    'lab_d_scan_furnitures_trashbins': 'not in the data',
+    'lab_b_scan_furnitures_trashbins': 'drawn at 2/3 of the scale of its ground truth '
+                                       '(649 x 243 px against 974 x 365)',
+}
+"""ipa variant -> why it is not a case."""
 
 ROSE2_MAPS = ('freiburg_building52', 'freiburg_building101', 'g4s_y2', 'map_with_clutter')
 
@@ -228,17 +245,16 @@ def build_suite(name: str, data: str | Path | None = None, n_points: int = 300_0
         return [_synthetic_case(i, kw, n_points, scan_seed)
                 for i, kw in enumerate(SYNTHETIC_BUILDINGS)]
     root = data_root(data)
-    if name == 'ipa':
+    if name in IPA_VARIANTS:
         folder = root / 'ipa_room_segmentation' / 'test_maps'
         cases = []
         for k, base in enumerate(IPA_MAPS):
             gt = folder / f'{base}_gt_segmentation.png'
-            seed = scan_seed_of(k, scan_seed)
-            cases.append(_map_case(base, 'ipa', folder / f'{base}.png', gt, 'ipa',
-                                   ('plain',), seed, map_density))
-            cases.append(_map_case(f'{base}_furnitures', 'ipa',
-                                   folder / f'{base}_furnitures.png', gt, 'ipa',
-                                   ('furnished',), seed, map_density))
+            seed = scan_seed_of(k, scan_seed)     # a map's variants: the same scan draw
+            for suffix, tags in IPA_VARIANTS[name]:
+                if base + suffix not in IPA_VARIANTS_LEFT_OUT:
+                    cases.append(_map_case(base + suffix, name, folder / f'{base}{suffix}.png',
+                                           gt, 'ipa', tags, seed, map_density))
         return cases
     if name == 'rose2':
         folder = root / 'rose2_luperto' / 'full_maps'
