@@ -554,3 +554,22 @@ def test_first_maximum_position_breaks_ties_by_c_order_like_brute_force():
         cells = np.argwhere(lab == c)                     # C order
         values = image[lab == c]
         assert got[c - 1] == tuple(cells[np.flatnonzero(values == values.max())[0]])
+
+
+def test_in_sight_under_a_ceiling_a_layer_lower_but_not_under_a_lintel():
+    busy = np.zeros((30, 9, 8), dtype=bool)
+    busy[:, :, 0] = True                        # floor
+    busy[:, :, 7] = True                        # ceiling at layer 7 ...
+    busy[8:22, :, 6] = True                     # ... that falls in layer 6 in the middle
+    feat = sight_features(busy)
+    a, b = (cell_at(feat, 2, 4), 6), (cell_at(feat, 27, 4), 6)
+    # the points' layer (6) lies in the ceiling between them: the beam at 5 and 4 is clear
+    assert _clustering._in_sight(feat, [a], [b], S).all()
+    # a lintel two layers deep across the corridor stops it
+    lintel = busy.copy()
+    lintel[4, :, 5:7] = True
+    assert not _clustering._in_sight(sight_features(lintel), [a], [b], S).any()
+    # so does a wall of cupboards a layer short of the ceiling, and a closed wall
+    cupboards = busy.copy()
+    cupboards[24, :, :6] = True
+    assert not _clustering._in_sight(sight_features(cupboards), [a], [b], S).any()

@@ -866,12 +866,16 @@ def _in_sight(feat: CellFeatures, a: np.ndarray, b: np.ndarray, voxel_size: floa
     """Whether sight points a[k] and b[k] see each other under the ceiling (§3.2).
 
     A scanned wall has holes (voxels no point fell in), and one sight line through such a hole
-    would join two rooms. The test therefore needs a beam three lines wide to be clear, each
-    line at the lower of the two layers and one layer below it: the line between the two cells
-    and its neighbours one voxel to either side, or the line and the two next to it on one side
-    (so a cell next to a cupboard can look past it). An opening wide enough to walk through
-    passes a beam; a lintel stops every one. Sight has no range limit by default: the far end
-    of a straight 40 m corridor is in plain sight.
+    would join two rooms. The test therefore needs a beam three lines wide and two layers high
+    to be clear: the line between the two cells and its neighbours one voxel to either side, or
+    the line and the two next to it on one side (so a cell next to a cupboard can look past
+    it); each line at the lower of the two layers and one layer below it, or one and two
+    layers below it. A flat ceiling near a layer boundary falls in one layer in some columns
+    and in the next in others, so the two points' layer (the median top free voxel of their
+    own cells) can lie in the ceiling between them; the lower beam passes under it. An
+    opening wide enough to walk through passes a beam; a lintel two layers deep or more (a
+    door 2.1 m high under a 2.5 m ceiling: 0.4 m) stops every one. Sight has no range limit by
+    default: the far end of a straight 40 m corridor is in plain sight.
 
     Parameters
     ----------
@@ -899,14 +903,18 @@ def _in_sight(feat: CellFeatures, a: np.ndarray, b: np.ndarray, voxel_size: floa
     side = np.column_stack([-d[:, 1], d[:, 0]]) / np.maximum(length, 1e-9)[:, None]
     starts, ends = [], []
     shifts = (-2.0, -1.0, 0.0, 1.0, 2.0)
+    layers = (0, -1, -2)
     for shift in shifts:
-        for dz in (0, -1):
+        for dz in layers:
             starts.append(np.column_stack([np.rint(src + shift * side), z + dz]))
             ends.append(np.column_stack([np.rint(dst + shift * side), z + dz]))
     starts = np.clip(np.concatenate(starts).astype(np.int64), 0, shape - 1)
     ends = np.clip(np.concatenate(ends).astype(np.int64), 0, shape - 1)
-    line_clear = segments_clear(feat.busy, starts, ends).reshape(len(shifts), 2, len(a))
-    line_clear = line_clear.all(axis=1)             # both layers, per lateral shift
+    line_clear = segments_clear(feat.busy, starts, ends).reshape(len(shifts), len(layers),
+                                                                 len(a))
+    # per lateral shift, two adjacent layers: z and z - 1, or z - 1 and z - 2 under a
+    # ceiling that lies a layer lower between the two points
+    line_clear = line_clear[:, 1] & (line_clear[:, 0] | line_clear[:, 2])
     # a beam three lines wide that holds the centre line: shifts (-2..0), (-1..1) or (0..2)
     clear = np.zeros(len(a), dtype=bool)
     for lo in range(3):
