@@ -4,9 +4,10 @@
   sloped ceilings; 6 heavily cluttered; 3 with missing tripods; 14 turned by a non-axis yaw),
   ray-cast with :mod:`room_segmentation.simulation`.
 * ``ipa``: the 20 ipa_room_segmentation floor plans, plain and furnished (40 cases).
-* ``ipa_trashbins``: the same plans with trash bins drawn in, plain and furnished (39 cases:
-  :data:`IPA_VARIANTS_LEFT_OUT`), scored against the same ground truth and scanned with the same
-  seeds as ``ipa``: figures on maps the parameters were never looked at on.
+* ``ipa_trashbins``: the same plans with trash bins drawn in, plain and furnished (38 cases;
+  two are left out, :data:`IPA_VARIANTS_LEFT_OUT`), scored against the same ground truth and
+  scanned with the same seeds as ``ipa``: figures on maps the parameters were never looked at
+  on.
 * ``rose2``: the 4 ROSE2 laser-SLAM maps.
 
 Map cases read ``DATA/ipa_room_segmentation/test_maps`` and ``DATA/rose2_luperto/full_maps``
