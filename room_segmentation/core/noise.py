@@ -178,31 +178,31 @@ def noise_cells(counts: np.ndarray, n_points: int, lone_share: float,
 
 
 def _noise_test(counts: np.ndarray, n_points: int, lone_share: float,
-                min_density: float, surface: bool = False) -> tuple[np.ndarray | None, float]:
+                min_density: float, finer: bool = False) -> tuple[np.ndarray | None, float]:
     """The noise cells of a noisy grid (None for a grid that is not) and its mean points.
 
-    ``surface``: the density gate reads the mean points of the cells holding more than
-    ``SPARSE_MAX_POINTS`` (used on the finer cells, module docstring) instead of the mean
-    over all busy cells.
+    ``finer``: the cells are finer than a voxel (module docstring). The density gate then
+    reads the mean points of the cells holding more than ``SPARSE_MAX_POINTS`` instead of the
+    mean over all busy cells, and the noise cells are found without the sparse-noise rule.
     """
     share, mean_points = noise_statistics(counts, n_points)
     if share < lone_share:
         return None, mean_points
     density = mean_points
-    if surface:                                   # only on a grid with enough lone cells
+    if finer:                                     # only on a grid with enough lone cells
         dense = counts[counts > SPARSE_MAX_POINTS]
         density = float(dense.mean()) if len(dense) else 0.0
     if density < min_density:
         return None, mean_points
-    return _sparse_in_mid_air(counts, min_density, voxels=not surface), mean_points
+    return _sparse_in_mid_air(counts, min_density, finer), mean_points
 
 
 def _sparse_in_mid_air(counts: np.ndarray, min_density: float,
-                       voxels: bool = True) -> np.ndarray:
+                       finer: bool = False) -> np.ndarray:
     """The noise cells of a noisy grid (module docstring), as a bool array.
 
     Busy cells of at most SPARSE_MAX_POINTS points whose 26 neighbours hold fewer than
-    ``SPARSE_NEIGHBOUR_FACTOR * min_density`` points. On voxels (``voxels``), when these
+    ``SPARSE_NEIGHBOUR_FACTOR * min_density`` points. On voxels (not ``finer``), when these
     cells are so few that a cell of noise expects fewer than
     :data:`SPARSE_NOISE_MAX_NEIGHBOURS` of them among its 26 neighbours, only those with at
     most one busy neighbour: the others continue a sparse surface.
@@ -212,7 +212,7 @@ def _sparse_in_mid_air(counts: np.ndarray, min_density: float,
     sparse = (busy & (counts <= SPARSE_MAX_POINTS)
               & (around < SPARSE_NEIGHBOUR_FACTOR * min_density))
     expected = 26.0 * np.count_nonzero(sparse) / sparse.size
-    if voxels and expected < SPARSE_NOISE_MAX_NEIGHBOURS:
+    if not finer and expected < SPARSE_NOISE_MAX_NEIGHBOURS:
         sparse &= _box_sum(busy, np.uint8) <= 2          # itself and at most one neighbour
     return sparse
 
@@ -276,7 +276,7 @@ def noise_points(points: np.ndarray, origin: np.ndarray, voxel_size: float,
         # up to 4.8 % of the half voxels), so the share asked for grows as k**2
         noisy, mean_points = _noise_test(cell_counts(fine, key), n,
                                          min(1.0, lone_share * k * k), min_density,
-                                         surface=True)
+                                         finer=True)
         if noisy is not None:
             return noisy.ravel()[key], voxel_size / k
         # a busy cell holds at least one busy cell of half its edge, so the finer grid's mean
