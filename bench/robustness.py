@@ -8,7 +8,8 @@
 Each building of the synthetic suite (seeded ray-cast scan with ground truth) is segmented as
 it is and after one perturbation at a time: a georeferenced frame, a turn about z, a tilt,
 Gaussian range noise, thinning, uniform random points in the bounding box, stray points far
-away. The figures are those of the benchmark (docs/evaluation.md), computed on the original
+away, the floor or the ceiling left out (a map whose ground was removed, a map cropped at 2 m).
+The figures are those of the benchmark (docs/evaluation.md), computed on the original
 points, so a perturbation that moves points is judged where the points belong; added points are
 not scored. Default parameters unless ``--param`` changes one (e.g. ``noise_lone_share=0``, the
 run without the noise filter); ``--only`` keeps the perturbations whose name holds the text;
@@ -80,6 +81,30 @@ def _thinned_noisy(keep: float, share: float):
     return apply
 
 
+def _kept(rule):
+    """A perturbation that leaves out the points ``rule`` rejects (the rest scored)."""
+    def apply(p, rng):
+        index = np.flatnonzero(rule(p))
+        return p[index], index
+    return apply
+
+
+def _then(first: Perturbation, second: Perturbation) -> Perturbation:
+    """``first``, then ``second`` on its result."""
+    def apply(p, rng):
+        cloud, index = first(p, rng)
+        cloud, inner = second(cloud, rng)
+        return cloud, np.where(inner >= 0, index[np.maximum(inner, 0)], -1)
+    return apply
+
+
+def _floor(p: np.ndarray) -> float:
+    return float(np.percentile(p[:, 2], 1.0))
+
+
+_FLOORLESS = _kept(lambda p: p[:, 2] > _floor(p) + 0.1)
+_CROPPED = _kept(lambda p: p[:, 2] < _floor(p) + 2.0)
+
 PERTURBATIONS: dict[str, Perturbation] = {
     'as scanned': _moved(lambda p, rng: p),
     'UTM frame (+5e5, +5.5e6, +312 m)': _moved(lambda p, rng: p + [5.0e5, 5.5e6, 312.0]),
@@ -98,6 +123,11 @@ PERTURBATIONS: dict[str, Perturbation] = {
     'thinned to 1/5, then 5 % uniform random points': _thinned_noisy(0.2, 0.05),
     '20 stray points within 300 m': _added(lambda p, rng: p.mean(axis=0)
                                            + rng.uniform(-300.0, 300.0, (20, 3))),
+    'no floor (points within 0.1 m of it left out)': _FLOORLESS,
+    'no floor, tilted 5 deg': _then(_FLOORLESS, _about_centre(_rotation(0, 5.0))),
+    'no floor, thinned to 1/5': _then(_FLOORLESS, _thinned(0.2)),
+    'no ceiling (cropped 2 m above the floor)': _CROPPED,
+    'no floor, no ceiling (walls only)': _then(_FLOORLESS, _CROPPED),
 }
 
 

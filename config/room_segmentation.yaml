@@ -42,6 +42,9 @@ room_segmentation_node:
     mrf_smoothness: 0.6  # Potts smoothness term E(l) of the MRF over the 6-neighbourhood (§3.1).
     hole_closing_radius: 0.18  # Holes in floor/ceiling narrower than ~2x this are closed before Eq. (1) [m]; 0 = paper.
     hole_fill_area: 4.0  # Floor/ceiling holes enclosed all round and at most this large are filled [m2]; 0 = paper.
+    missing_floor_min_height: 1.0  # A stack whose lowest point lies at least this high [m] above the foot of the nearest wall has no floor under it; in a cloud whose floor was left out, such stacks get a floor at the walls' feet (not in the paper); 0 = off.
+    missing_floor_min_share: 0.5  # The floor is laid only when at least this share of the non-empty stacks have none (a cloud without its floor: 62-84 %; a scan with its floor: at most 35 %, thinned to 1/20).
+    missing_floor_reach: 3.0  # A wall's foot lies within missing_floor_min_height of the lowest point within this distance [m] (so a lintel or beam is not taken for a wall standing on the floor).
     anisotropic: true  # Nearest busy voxel searched in the half-space z' >= z (§3.2); False = isotropic PF.
     use_visibility: true  # Include D_vis of Eq. (3) in the clustering distance.
     visibility_targets: 512  # Number of target stacks the visibility vectors are measured against (see docs).

@@ -1,16 +1,19 @@
-"""§3.1 interior free space: busy_along, Eq. (1) and the Potts MRF min-cut."""
+"""§3.1 interior free space: busy_along, Eq. (1), the missing floor and the Potts MRF min-cut."""
 
 from core_fixtures import box_shell
 import numpy as np
 import pytest
 
+from room_segmentation.core.free_space import longest_runs
 from room_segmentation.core.interior import (
+    _missing_floor,
     busy_along,
     busy_below_above,
     close_holes,
     enclosure_evidence,
     fill_enclosed_holes,
     interior_min_cut,
+    lay_missing_floor,
 )
 
 PAPER_WEIGHTS = (0.43, 0.1425, 0.1425, 0.1425, 0.1425)
@@ -221,3 +224,108 @@ def test_fill_enclosed_holes_fills_small_enclosed_holes_only():
     assert not out[0:3, 8:11].any()
     assert (out | ~ind).all()         # nothing that was set is cleared
     assert fill_enclosed_holes(ind, 0) is ind
+
+
+# --- the floor of a cloud without one -----------------------------------------------------
+
+def _floorless_rooms(step=0, ceiling=True):
+    """Two rooms (x 0-10 and 10-20) whose floor (z = 0) was left out.
+
+    With a ceiling at z = 10 (or none: a cloud cut to a band of heights), a desk top (z = 3) in
+    the west room, a door with a lintel (z = 8-9) in the dividing wall. ``step``: the east room
+    and its walls stand that many layers higher (a floor that steps up, as a tilted cloud's
+    does).
+    """
+    busy, _ = box_shell((21, 11, 16), (0, 0, 0), (20, 10, 10), floor=False, ceiling=ceiling)
+    busy[10, :, :10] = True                     # dividing wall ...
+    busy[10, 4:7, :8] = False                   # ... with a door and a lintel over it
+    busy[3:6, 3:6, 3] = True                    # desk top
+    if step:
+        busy[11:] = np.roll(busy[11:], step, axis=2)
+    return busy
+
+
+def test_a_floor_is_laid_at_the_walls_feet_under_a_ceiling_with_nothing_under_it():
+    busy = _floorless_rooms()
+    out, laid = lay_missing_floor(busy, min_height=6, min_share=0.5, reach=4)
+    added = out & ~busy
+    assert laid == added.sum() == 18 * 9 - 9 + 3  # not under the desk; under the door's lintel
+    assert (np.argwhere(added)[:, 2] == 0).all()  # at the walls' feet
+    assert not added[3:6, 3:6].any()
+    assert not added[10, :4].any() and not added[10, 7:].any()   # walls stand on the floor
+    assert added[10, 4:7, 0].all()              # the lintel is not a wall standing on it
+    # the east room's floor two layers higher is followed there (each stack takes the foot
+    # of the nearest wall, so the west half of the east room, nearer the dividing wall,
+    # takes that wall's)
+    stepped = _floorless_rooms(step=2)
+    out, laid = lay_missing_floor(stepped, min_height=6, min_share=0.5, reach=4)
+    added = np.argwhere(out & ~stepped)
+    assert laid == 156
+    assert set(added[added[:, 0] < 10, 2].tolist()) == {0}
+    assert set(added[added[:, 0] >= 16, 2].tolist()) == {2}
+
+
+def test_no_floor_is_laid_under_walls_with_neither_floor_nor_ceiling():
+    # a cloud cut to a band of heights: the rooms' stacks are empty, like the floor a scan
+    # never saw, and only the door's lintel is lifted (3 of 78 non-empty stacks)
+    busy = _floorless_rooms(ceiling=False)
+    out, laid = lay_missing_floor(busy, min_height=6, min_share=0.5, reach=4)
+    assert laid == 0 and out is busy
+    out, laid = lay_missing_floor(busy, min_height=6, min_share=0.0, reach=4)
+    assert laid == 3 and (out & ~busy)[10, 4:7, 0].all()
+
+
+def test_a_scan_with_its_floor_is_left_alone():
+    busy = _floorless_rooms()
+    busy[:, :, 0] = True
+    busy[12:19, 2:9, 0] = False                 # a floor hole (shadow) under the ceiling
+    out, laid = lay_missing_floor(busy, min_height=6, min_share=0.5, reach=4)
+    assert laid == 0 and out is busy
+    out, laid = lay_missing_floor(busy, min_height=6, min_share=0.0, reach=4)
+    assert laid == 49                           # the gate is what keeps the hole as it is
+    for min_height in (0, 12):                  # off, or no run that tall (no wall)
+        out, laid = lay_missing_floor(busy, min_height=min_height, reach=4)
+        assert laid == 0 and out is busy
+
+
+def test_missing_floor_brute_force():
+    rng = np.random.default_rng(5)
+    nx, ny, nz = 14, 11, 12
+    busy = np.zeros((nx, ny, nz), dtype=bool)
+    busy[2:12, 1:10, 9] = True                  # a ceiling over part of the grid
+    for _ in range(10):                         # walls from random feet, ceilings of any height
+        i, j = rng.integers(0, nx), rng.integers(0, ny)
+        foot = rng.integers(0, 3)
+        busy[i, j, foot:rng.integers(foot + 2, nz)] = True
+    for _ in range(12):                         # tall runs hanging from above (beams, lintels)
+        i, j = rng.integers(0, nx), rng.integers(0, ny)
+        busy[i, j, rng.integers(3, 6):] = True
+    busy |= rng.random(busy.shape) < 0.02
+    min_height, reach = 4, 3
+    level, lifted, share = _missing_floor(busy, min_height, reach)
+    nonempty = busy.any(axis=2)
+    low = np.where(nonempty, np.argmax(busy, axis=2), nz)
+    wall = longest_runs(busy)[0] >= min_height
+    foot = np.zeros((nx, ny), dtype=bool)
+    for i in range(nx):
+        for j in range(ny):
+            near = low[max(i - reach, 0):i + reach + 1, max(j - reach, 0):j + reach + 1].min()
+            foot[i, j] = wall[i, j] and low[i, j] - near < min_height
+    feet = np.argwhere(foot)
+    for i in range(nx):
+        for j in range(ny):
+            d2 = ((feet - [i, j]) ** 2).sum(axis=1)
+            levels = {int(low[a, b]) for a, b in feet[d2 == d2.min()]}
+            assert level[i, j] in levels, (i, j)          # the nearest foot (ties either way)
+            assert lifted[i, j] == (nonempty[i, j] and low[i, j] - level[i, j] >= min_height)
+    assert share == lifted.sum() / nonempty.sum()
+    assert 3 <= lifted.sum() < nonempty.sum()
+    for min_share in (0.0, share):
+        out, laid = lay_missing_floor(busy, min_height, min_share, reach)
+        added = out & ~busy
+        assert laid == lifted.sum() == added.sum()
+        np.testing.assert_array_equal(added.any(axis=2), lifted)
+        i, j, z = np.nonzero(added)
+        np.testing.assert_array_equal(z, level[i, j])
+    out, laid = lay_missing_floor(busy, min_height, share + 0.01, reach)
+    assert laid == 0 and out is busy

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from sklearn.metrics import adjusted_rand_score
 
-from room_segmentation.core import segment_rooms
+from room_segmentation.core import SegmentationParams, segment_rooms
 from room_segmentation.simulation import (
     ScannerModel,
     office_building,
@@ -66,6 +66,23 @@ def test_office_scanned_by_a_robot_lidar_with_a_narrow_field_of_view():
     assert n_true == 4
     assert seg.n_rooms == 4
     assert ari >= 0.85
+
+
+@pytest.mark.slow
+def test_office_whose_floor_was_left_out():
+    # a mapping stack removed the ground before publishing the map: no point within 0.1 m of
+    # the floor. Eq. (1) weighs the floor most, so without a floor laid at the walls' feet
+    # (missing_floor_min_height) the rooms are not interior and come out wrong
+    scan = simulate(office_building(seed=1, n_north=2, n_south=1), seed=1, n_points=200_000)
+    keep = scan.points[:, 2] > scan.points[:, 2].min() + 0.1
+    points, gt = scan.points[keep], scan.gt_labels[keep]
+    inside = gt >= 0
+    seg = segment_rooms(points)
+    assert len(np.unique(gt[inside])) == 4
+    assert seg.n_rooms == 4
+    assert adjusted_rand_score(gt[inside], seg.labels[inside]) >= 0.85
+    paper = segment_rooms(points, SegmentationParams(missing_floor_min_height=0.0))
+    assert adjusted_rand_score(gt[inside], paper.labels[inside]) < 0.6
 
 
 @pytest.mark.slow

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
+from room_segmentation.core.free_space import longest_runs
+
 
 def busy_below_above(busy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Whether some busy voxel lies strictly below / above each voxel in its stack.
@@ -83,6 +85,81 @@ def busy_along(busy: np.ndarray, direction: np.ndarray) -> np.ndarray:
     swapped = np.ascontiguousarray(busy.transpose(1, 0, 2))
     hit = _march_primary_x(swapped, dx / dy, 1 if dy > 0 else -1)
     return hit.transpose(1, 0, 2)
+
+
+def _missing_floor(busy: np.ndarray, min_height: int, reach: int):
+    """Floor level and lifted stacks for :func:`lay_missing_floor`.
+
+    Returns ``(level, lifted, share)``: the layer of the nearest wall's foot per stack, the
+    lifted stacks and their share of the non-empty stacks; ``None`` when no wall stands.
+    """
+    nz = busy.shape[2]
+    nonempty = busy.any(axis=2)
+    low = np.where(nonempty, np.argmax(busy, axis=2), nz).astype(np.int32)
+    lowest_near = ndimage.minimum_filter(low, size=2 * reach + 1, mode='constant', cval=nz)
+    foot = (longest_runs(busy)[0] >= min_height) & (low - lowest_near < min_height)
+    if not foot.any():
+        return None
+    nearest = ndimage.distance_transform_edt(~foot, return_distances=False,
+                                             return_indices=True)
+    level = low[nearest[0], nearest[1]]
+    lifted = nonempty & (low - level >= min_height)
+    return level, lifted, lifted.sum() / nonempty.sum()
+
+
+def lay_missing_floor(busy: np.ndarray, min_height: int, min_share: float = 0.0,
+                      reach: int = 16) -> tuple[np.ndarray, int]:
+    """Lay a floor under a cloud whose floor was left out (not in the paper).
+
+    Eq. (1) weighs the floor most (w1 = 0.43 of 1): a free voxel with nothing busy below it
+    is exterior, however well walls and a ceiling enclose it. Mapping stacks often remove the
+    ground before they publish a map (ground segmentation for navigation, a crop just above
+    the floor), and such a cloud loses almost every room. It keeps the walls' feet, though: a
+    wall stands on the floor. A *wall* here is a stack whose longest busy run is at least
+    ``min_height`` voxels; its *foot* (its lowest busy voxel) counts when it lies within
+    ``min_height`` of the lowest one within ``reach`` cells, so a lintel or a beam hanging from
+    the ceiling is not taken for a wall standing on the floor. Every stack takes the floor
+    level of the nearest foot, which follows a tilted or stepped floor, and is *lifted* when
+    its own lowest busy voxel lies at least ``min_height`` above that level: a ceiling with
+    nothing under it, or the top of a cupboard whose floor the scan did not see. A scan with
+    its floor has few lifted stacks; the same scan with the floor left out has most of its
+    non-empty stacks lifted (docs/method.md, "Missing floor", gives the shares measured). So
+    the floor is laid, one busy voxel at the level of the nearest foot under each lifted stack,
+    only when at least ``min_share`` of the non-empty stacks are lifted, and a scan that has
+    its floor is left exactly as it is. Low furniture (a desk top under ``min_height``) and
+    empty stacks get no floor under them.
+
+    Parameters
+    ----------
+    busy : (nx, ny, nz) bool ndarray
+        Busy voxels after the vertical morphology.
+    min_height : int
+        Least height [voxels] of a wall's run and of the gap under a lifted stack; 0 leaves
+        ``busy`` as it is.
+    min_share : float in [0, 1]
+        Least share of the non-empty stacks that must be lifted for a floor to be laid.
+    reach : int
+        Half-width [cells] of the square in which a wall's foot must be among the lowest.
+
+    Returns
+    -------
+    busy : (nx, ny, nz) bool ndarray
+        ``busy`` itself when nothing is laid.
+    laid : int
+        Stacks given a floor voxel.
+    """
+    if min_height <= 0 or busy.shape[2] < 2:
+        return busy, 0
+    found = _missing_floor(busy, min_height, reach)
+    if found is None:
+        return busy, 0
+    level, lifted, share = found
+    if not lifted.any() or share < min_share:
+        return busy, 0
+    out = busy.copy()
+    i, j = np.nonzero(lifted)
+    out[i, j, level[i, j]] = True
+    return out, int(lifted.sum())
 
 
 def close_holes(indicator: np.ndarray, iterations: int) -> np.ndarray:

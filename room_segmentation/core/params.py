@@ -114,6 +114,9 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     'mrf_smoothness': Interval(float, 0.0, None),
     'hole_closing_radius': Interval(float, 0.0, 10.0),
     'hole_fill_area': Interval(float, 0.0, None),
+    'missing_floor_min_height': Interval(float, 0.0, None),
+    'missing_floor_min_share': Interval(float, 0.0, 1.0),
+    'missing_floor_reach': Interval(float, 0.0, None),
     # 3.2 potential field and visibility
     'anisotropic': Boolean(),
     'use_visibility': Boolean(),
@@ -250,6 +253,16 @@ class SegmentationParams:
     """Holes in floor/ceiling narrower than ~2x this are closed before Eq. (1) [m]; 0 = paper."""
     hole_fill_area: float = 4.0
     """Floor/ceiling holes enclosed all round and at most this large are filled [m2]; 0 = paper."""
+    missing_floor_min_height: float = 1.0
+    """A stack whose lowest point lies at least this high [m] above the foot of the nearest wall
+    has no floor under it; in a cloud whose floor was left out, such stacks get a floor at the
+    walls' feet (not in the paper); 0 = off."""
+    missing_floor_min_share: float = 0.5
+    """The floor is laid only when at least this share of the non-empty stacks have none (a
+    cloud without its floor: 62-84 %; a scan with its floor: at most 35 %, thinned to 1/20)."""
+    missing_floor_reach: float = 3.0
+    """A wall's foot lies within missing_floor_min_height of the lowest point within this
+    distance [m] (so a lintel or beam is not taken for a wall standing on the floor)."""
 
     # --- §3.2 anisotropic potential field and visibility ------------------------------------
     anisotropic: bool = True

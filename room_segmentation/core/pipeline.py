@@ -147,6 +147,17 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
         dom = directions.estimate_dominant_directions(pts, params, rng)
 
     with prof.stage('interior'):
+        if params.missing_floor_min_height > 0:
+            busy, laid = interior.lay_missing_floor(
+                busy, max(1, int(round(params.missing_floor_min_height / s))),
+                params.missing_floor_min_share,
+                max(1, int(round(params.missing_floor_reach / s))))
+            if laid:
+                # the runs over a laid floor are no longer the lowest (table tops, shelves)
+                busy = free_space.vertical_morphology(busy, params.morphology_max_run)
+                if progress is not None:
+                    progress(f'{laid} stacks have no floor under them (a cloud without its '
+                             'floor): a floor is laid at the foot of the nearest wall')
         evidence = interior.enclosure_evidence(
             busy, dom, (params.w_below, params.w_above, params.w_both_z, params.w_dom1,
                         params.w_dom2),
