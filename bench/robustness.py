@@ -8,7 +8,8 @@
 Each building of the synthetic suite (seeded ray-cast scan with ground truth) is segmented as
 it is and after one perturbation at a time: a georeferenced frame, a turn about z, a tilt,
 Gaussian range noise, thinning, uniform random points in the bounding box, stray points far
-away, the floor or the ceiling left out (a map whose ground was removed, a map cropped at 2 m).
+away, the floor or the ceiling left out (a map whose ground was removed, a map cropped at 2 m),
+the cloud on its side (a y-up cloud read as z-up).
 The figures are those of the benchmark (docs/evaluation.md), computed on the original
 points, so a perturbation that moves points is judged where the points belong; added points are
 not scored. Default parameters unless ``--param`` changes one (e.g. ``noise_lone_share=0``, the
@@ -128,6 +129,7 @@ PERTURBATIONS: dict[str, Perturbation] = {
     'no floor, thinned to 1/5': _then(_FLOORLESS, _thinned(0.2)),
     'no ceiling (cropped 2 m above the floor)': _CROPPED,
     'no floor, no ceiling (walls only)': _then(_FLOORLESS, _CROPPED),
+    'on its side (y up, read as z up)': _moved(lambda p, rng: p[:, [0, 2, 1]]),
 }
 
 

@@ -290,6 +290,7 @@ def build_report(input_path: Path, points: np.ndarray, segmentation, up: str,
                                         + [_peak_rss_bytes()])},
         'params': per_storey[0][1].params.replace(storey=-1).to_dict()
         if storey_results is not None else segmentation.params.to_dict(),
+        'warnings': list(segmentation.warnings),
     }
     if storey_results is None:
         report['grid'] = _grid_entry(segmentation.grid)
@@ -436,6 +437,8 @@ def segment_command(args: argparse.Namespace) -> SegmentRun:
         segmentation = segmentation.storeys[0]
     else:
         outputs = _storey_outputs(outputs, segmentation)
+    for line in segmentation.warnings:             # shown with --quiet too
+        print(f'{PROG}: warning: {line}', file=sys.stderr, flush=True)
     report = build_report(Path(args.input), points, segmentation, args.up,
                           {'read': read_seconds})
     write_start = time.perf_counter()

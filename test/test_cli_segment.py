@@ -14,6 +14,7 @@ from room_segmentation import __version__, cli
 from room_segmentation.core import SegmentationParams
 from room_segmentation.io import read_points, write_ply
 from room_segmentation.render.palette import room_colours
+from room_segmentation.simulation import simulate, two_room_layout
 
 PLY_ROW = np.dtype([('x', '<f4'), ('y', '<f4'), ('z', '<f4'), ('room_id', '<i4'),
                     ('red', 'u1'), ('green', 'u1'), ('blue', 'u1')])
@@ -142,6 +143,27 @@ def test_y_up_input_gives_the_same_labels_per_input_point(building, tmp_path):
     for room in report['rooms']:  # reported in the input (y-up) frame
         np.testing.assert_allclose(room['centroid'],
                                    y_up_points[labels == room['id']].mean(0), atol=1e-3)
+
+
+@pytest.mark.slow
+def test_a_y_up_cloud_read_as_z_up_gets_a_warning(tmp_path, capsys):
+    # a ray-cast scan of two rooms (34 % as many normals along z as along y when read
+    # sideways, 2.7 times as many upright), written y-up
+    points = simulate(two_room_layout(), seed=0, n_points=150_000).points
+    np.save(tmp_path / 'y_up.npy', np.column_stack([points[:, 0], points[:, 2], -points[:, 1]]))
+    np.save(tmp_path / 'z_up.npy', points)
+    for name, extra, warned in (('y_up', [], True), ('y_up', ['--up', 'y'], False),
+                                ('z_up', [], False)):
+        code = cli.main(['segment', str(tmp_path / f'{name}.npy'), *extra, '--quiet',
+                         '--report', str(tmp_path / 'report.json')])
+        assert code == 0
+        report = json.loads((tmp_path / 'report.json').read_text())
+        lines = [line for line in capsys.readouterr().err.splitlines()
+                 if line.startswith('room-segmentation: warning: ')]
+        assert bool(lines) == warned == bool(report['warnings']), (name, extra)
+        if warned:     # shown with --quiet too; names the shares and the fix
+            assert all('few surfaces face up' in w and '--up y' in w for w in lines)
+            assert [w.split('warning: ', 1)[1] for w in lines] == report['warnings']
 
 
 @pytest.mark.slow

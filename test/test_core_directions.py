@@ -12,6 +12,7 @@ from room_segmentation.core.directions import (
     refine_axes,
     snap_yaw,
     spherical_axis_kmeans,
+    up_axis_warning,
 )
 
 
@@ -182,3 +183,37 @@ def test_too_few_points_give_the_x_and_y_axes():
     for points in (np.zeros((0, 3)), np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])):
         dom = estimate_dominant_directions(points, params, np.random.default_rng(0))
         np.testing.assert_array_equal(dom, [[1, 0, 0], [0, 1, 0]])
+
+
+def _normals(shares, n=1000, seed=0):
+    """Unit normals, ``shares`` (x, y, z) of them near each axis (within 10 deg).
+
+    The rest point along (1, 1, 1), far from every axis.
+    """
+    rng = np.random.default_rng(seed)
+    out = []
+    for axis, share in enumerate(shares):
+        v = np.zeros((int(share * n), 3))
+        v[:, axis] = rng.choice([-1.0, 1.0], len(v))
+        v += rng.normal(0.0, 0.05, v.shape)
+        out.append(v)
+    rest = n - sum(len(v) for v in out)
+    out.append(np.tile([1.0, 1.0, 1.0], (rest, 1)) + rng.normal(0.0, 0.05, (rest, 3)))
+    v = np.concatenate(out)
+    return v / np.linalg.norm(v, axis=1, keepdims=True)
+
+
+@pytest.mark.parametrize('shares, fragment', [
+    ((0.2, 0.2, 0.5), None),                      # an indoor scan: floor and ceiling face up
+    ((0.25, 0.29, 0.28), None),                   # its floor left out: the ceiling still does
+    ((0.2, 0.5, 0.2), '--up y'),                  # a y-up cloud read as z-up
+    ((0.5, 0.2, 0.2), 'rotate it z-up'),          # lying on its side along x
+    ((0.4, 0.4, 0.03), '3 % of the normals'),     # walls alone
+])
+def test_up_axis_warning(shares, fragment):
+    message = up_axis_warning(_normals(shares))
+    if fragment is None:
+        assert message is None
+    else:
+        assert message.startswith('few surfaces face up') and fragment in message
+    assert up_axis_warning(np.zeros((0, 3))) is None

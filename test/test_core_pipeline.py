@@ -78,10 +78,14 @@ def test_grid_too_large():
     assert 'max_voxels=1000' in message and 'voxel_size' in message
 
 
-def test_cloud_in_millimetres():
+@pytest.mark.parametrize('unit', [100.0, 1000.0])
+def test_cloud_in_centimetres_or_millimetres(unit):
     points, _ = two_room_cloud(seed=0, step=0.2)
-    message = one_line_error(points * 1000.0)
-    assert 'max_voxels' in message and 'millimetres' in message
+    message = one_line_error(points * unit)
+    assert 'max_voxels' in message and 'centimetres or millimetres?' in message
+    # a cloud in metres that is merely too large for max_voxels gets no such hint
+    message = one_line_error(points, SegmentationParams(max_voxels=1000))
+    assert 'max_voxels' in message and 'metres?' not in message
 
 
 def test_no_enclosed_volume():

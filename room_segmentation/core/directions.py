@@ -11,6 +11,8 @@ the same surfaces give the same directions whatever the order or the precision o
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 
@@ -272,8 +274,49 @@ def snap_yaw(direction: np.ndarray, step_deg: float) -> np.ndarray:
     return np.array([np.cos(rad), np.sin(rad), 0.0])
 
 
-def estimate_dominant_directions(points: np.ndarray, params, rng: np.random.Generator
-                                 ) -> np.ndarray:
+UP_CONE_DEG = 20.0
+"""Half-angle [deg] of the cone around an axis in which a normal counts as facing along it."""
+UP_MIN_RATIO = 0.6
+"""A cloud is taken for one whose up axis is not z when fewer normals face along z than this
+share of those facing along x or y (docs/method.md, "Up axis")."""
+
+
+def up_axis_warning(normals: np.ndarray) -> str | None:
+    """A one-line warning when few surfaces face up, as when a y-up cloud is read as z-up.
+
+    Floors and ceilings hold the largest share of an indoor scan's surface. Over the
+    benchmark's scans, their perturbations and other scanners (bench/gates.py), the normals
+    within 20 deg of z outnumber those along x or y 1.22 times or more, 0.77 times or more with
+    the floor left out (the ceiling remains); a y-up cloud read as z-up has its floor facing
+    along y, and the ratio falls to 0.05-0.57. So when it is under ``UP_MIN_RATIO`` (0.6), the
+    cloud is on its side, or is walls alone (no floor, no ceiling, 0.03-1.28); neither segments
+    well, and the warning names the shares and the fix.
+
+    Parameters
+    ----------
+    normals : (M, 3) float ndarray
+        Unit normals (sign arbitrary), as from :func:`estimate_normals`.
+
+    Returns
+    -------
+    str or None
+    """
+    if len(normals) == 0:
+        return None
+    cos_cone = np.cos(np.radians(UP_CONE_DEG))
+    share = (np.abs(np.asarray(normals)) >= cos_cone).mean(axis=0)
+    side = int(np.argmax(share[:2]))
+    if share[2] >= UP_MIN_RATIO * share[side]:
+        return None
+    axis = 'xy'[side]
+    fix = "pass --up y (node: up_axis 'y')" if axis == 'y' else 'rotate it z-up'
+    return (f'few surfaces face up: {100 * share[2]:.0f} % of the normals lie within '
+            f'{UP_CONE_DEG:.0f} deg of z, {100 * share[side]:.0f} % of {axis}; if the cloud is '
+            f'{axis}-up, {fix} (a cloud of walls with no floor or ceiling looks the same)')
+
+
+def estimate_dominant_directions(points: np.ndarray, params, rng: np.random.Generator,
+                                 warn: Callable[[str], None] | None = None) -> np.ndarray:
     """dom1 and dom2 of a cloud: normals, spherical k-means, modes, horizontal selection (§3.1).
 
     Parameters
@@ -281,6 +324,8 @@ def estimate_dominant_directions(points: np.ndarray, params, rng: np.random.Gene
     points : (N, 3) float ndarray [m]
     params : SegmentationParams
     rng : numpy.random.Generator
+    warn : callable, optional
+        Called with :func:`up_axis_warning`'s line when few surfaces face up.
 
     Returns
     -------
@@ -289,6 +334,10 @@ def estimate_dominant_directions(points: np.ndarray, params, rng: np.random.Gene
     """
     normals = estimate_normals(points, params.normal_radius, params.normal_max_nn,
                                params.direction_max_samples)
+    if warn is not None:
+        message = up_axis_warning(normals)
+        if message is not None:
+            warn(message)
     if len(normals) < params.direction_clusters:
         return np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
     axes, counts = spherical_axis_kmeans(normals, params.direction_clusters, rng)

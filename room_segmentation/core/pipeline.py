@@ -144,7 +144,8 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
                          f'up to the top of the grid')
 
     with prof.stage('dominant_directions'):
-        dom = directions.estimate_dominant_directions(pts, params, rng)
+        warnings: list[str] = []
+        dom = directions.estimate_dominant_directions(pts, params, rng, warn=warnings.append)
 
     with prof.stage('interior'):
         if params.missing_floor_min_height > 0:
@@ -217,7 +218,8 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
 
     return Segmentation(labels=labels, grid=grid, pf_map=pf_map, room_map=room_map,
                         rooms=rooms, dominant_directions=dom, interior_mask=interior_mask,
-                        busy=busy, potential_field=pf3d, stages=prof.stages, params=params)
+                        busy=busy, potential_field=pf3d, stages=prof.stages, params=params,
+                        warnings=warnings)
 
 
 def segment_storeys(points: np.ndarray, params: SegmentationParams | None = None,

@@ -146,6 +146,9 @@ class Segmentation:
         Timings and peak memory, in pipeline order.
     params : SegmentationParams
         Parameters used.
+    warnings : list of str
+        One line each about the input that the result may suffer from (few surfaces facing
+        up: :func:`.directions.up_axis_warning`).
     """
 
     labels: np.ndarray
@@ -159,6 +162,7 @@ class Segmentation:
     potential_field: np.ndarray
     stages: list[StageReport] = field(default_factory=list)
     params: SegmentationParams = field(default_factory=SegmentationParams)
+    warnings: list[str] = field(default_factory=list)
 
     @property
     def n_rooms(self) -> int:
@@ -252,6 +256,17 @@ class BuildingSegmentation:
             out = seg.labels.copy() if out is None else np.where(seg.labels >= 0, seg.labels,
                                                                  out)
         return out
+
+    @property
+    def warnings(self) -> list[str]:
+        """The storeys' warnings, each line once, with the storey that gave it first."""
+        seen: dict[str, int] = {}
+        for k, seg in self.results:
+            for line in seg.warnings:
+                seen.setdefault(line, k)
+        if len(self.storeys) == 1:
+            return list(seen)
+        return [f'storey {k}: {line}' for line, k in seen.items()]
 
     @property
     def rooms(self) -> list[Room]:

@@ -298,8 +298,8 @@ def make_grid(points: np.ndarray, voxel_size: float, max_voxels: int,
     n_voxels = int(np.prod(np.asarray(shape, dtype=np.int64)))
     if n_voxels > max_voxels:
         extent = ' x '.join(f'{v:.1f}' for v in hi - lo)
-        hint = ('; coordinates in millimetres? convert them to metres'
-                if float(np.max(hi - lo)) > 2000.0 else '')
+        hint = ('; coordinates in centimetres or millimetres? convert them to metres'
+                if float(np.max(hi - lo)) > 500.0 else '')
         raise SegmentationError(
             f'the cloud spans {extent} m, which needs {n_voxels} voxels of {voxel_size} m '
             f'(more than max_voxels={max_voxels}); remove outliers or raise voxel_size{hint}')

@@ -224,6 +224,8 @@ class RoomSegmentationNode(Node):
         if self._mailbox.closed:  # shutting down: the publishers are gone
             return
         self._publish(msg.header, points, seg, up_axis)
+        for line in seg.warnings:
+            self.get_logger().warning(line)
         self.get_logger().info(
             f'segmented {len(points)} points into {seg.n_rooms} rooms in'
             f' {time.monotonic() - started:.2f} s')

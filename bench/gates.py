@@ -1,0 +1,108 @@
+#!/usr/bin/env python3
+"""How far the input checks of the pipeline are from opening, on a suite's scans.
+
+    .venv/bin/python bench/gates.py [--suite synthetic] [--maps a,b,...] [--data DIR]
+        [--perturb TEXT ...] [--setups robot05,robot08,...] [--summary]
+
+Two checks of ``segment_rooms`` act only on clouds unlike the benchmark's scans, each behind a
+share measured on the cloud:
+
+* the missing floor (docs/method.md, "Missing floor"): the share of the non-empty stacks
+  *lifted* 1 m or more above the foot of the nearest wall (``interior._missing_floor``, after
+  the occupancy, the vertical morphology and the open wall tops, as in the pipeline); a floor
+  is laid when it reaches ``missing_floor_min_share`` (0.5);
+* the up axis (docs/method.md, "Up axis"): the shares of the surface normals within 20 deg of
+  z and of x or y (``directions.up_axis_warning``); a warning is given when the z share is under
+  0.6 of the larger other one.
+
+Each case of the suite is measured as scanned, after each perturbation of
+``bench/robustness.py`` whose name holds a ``--perturb`` text (``all``: every one), and scanned
+by each setup of ``bench/scanners.py`` named. Prints a Markdown table, one row per cloud;
+``--summary`` prints only the ranges per condition. Default parameters (``--param`` as in the
+other scripts).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from _cases import add_case_arguments, chosen_cases
+import numpy as np
+from robustness import PERTURBATIONS
+from scanners import SETUPS, _map_scan, _synthetic_scan
+
+from room_segmentation.core import directions, free_space, interior, voxel_grid
+from room_segmentation.core.pipeline import _occupancy
+
+
+def gate_shares(points: np.ndarray, params) -> tuple[float, float, float]:
+    """(lifted share, z share, larger of the x and y shares) of one cloud."""
+    s = params.voxel_size
+    pts, _ = voxel_grid.finite_points(points)
+    pts = pts[voxel_grid.main_body(pts, params.outlier_gap, params.outlier_min_fraction)]
+    grid = voxel_grid.make_grid(pts, s, params.max_voxels, params.grid_phase)
+    occupied = _occupancy(grid, pts, voxel_grid.voxel_indices(grid, pts), params, None)
+    busy = free_space.vertical_morphology(occupied, params.morphology_max_run)
+    busy, _ = free_space.extend_open_wall_tops(
+        busy, max(1, int(round(params.open_wall_min_height / s))), params.open_wall_min_share)
+    found = interior._missing_floor(busy, max(1, int(round(params.missing_floor_min_height / s))),
+                                    max(1, int(round(params.missing_floor_reach / s))))
+    lifted = float('nan') if found is None else float(found[2])
+    normals = directions.estimate_normals(pts, params.normal_radius, params.normal_max_nn,
+                                          params.direction_max_samples)
+    cos_cone = np.cos(np.radians(directions.UP_CONE_DEG))
+    share = (np.abs(normals) >= cos_cone).mean(axis=0)
+    return lifted, float(share[2]), float(share[:2].max())
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    add_case_arguments(ap, 'synthetic', None)
+    ap.add_argument('--perturb', action='append', default=[], metavar='TEXT',
+                    help='the perturbations of bench/robustness.py whose name holds TEXT '
+                    '(all: every one); repeatable')
+    ap.add_argument('--setups', default='', help='comma-separated bench/scanners.py setups')
+    ap.add_argument('--summary', action='store_true', help='print the ranges per condition only')
+    args = ap.parse_args(argv)
+    params, cases = chosen_cases(ap, args)
+    names = [n for n in PERTURBATIONS
+             if any(t == 'all' or t in n for t in args.perturb) and n != 'as scanned']
+    setups = [k for k in args.setups.split(',') if k]
+    for key in setups:
+        if key not in SETUPS:
+            ap.error(f'unknown setup {key!r}; choose from {", ".join(SETUPS)}')
+    rows: list[tuple[str, str, tuple[float, float, float]]] = []
+    for case in cases:
+        points = case.load().points.astype(np.float64)
+        clouds = [('as scanned', lambda p=points: p)]
+        clouds += [(n, lambda n=n, p=points: PERTURBATIONS[n](p, np.random.default_rng(0))[0])
+                   for n in names]
+        scan = _synthetic_scan if args.suite == 'synthetic' else _map_scan
+        clouds += [(SETUPS[key][0],
+                    lambda key=key, scan=scan, load=case.load:
+                    scan(load, SETUPS[key][1])[0].astype(np.float64)) for key in setups]
+        for label, make in clouds:
+            shares = gate_shares(make(), params)
+            rows.append((case.name, label, shares))
+            if not args.summary:
+                if len(rows) == 1:
+                    print('| case | cloud | lifted share | normals along z | along x or y |')
+                    print('|---|---|---|---|---|')
+                print(f'| {case.name} | {label} | {shares[0]:.3f} | {shares[1]:.3f} '
+                      f'| {shares[2]:.3f} |', flush=True)
+    if args.summary:
+        print('| cloud | clouds | lifted share | normals along z | along x or y | z / (x or y) |')
+        print('|---|---|---|---|---|---|')
+        for label in dict.fromkeys(r[1] for r in rows):
+            got = np.array([r[2] for r in rows if r[1] == label])
+            ratio = got[:, 1] / np.maximum(got[:, 2], 1e-9)
+            lifted = f'{np.nanmin(got[:, 0]):.3f}-{np.nanmax(got[:, 0]):.3f}'
+            print(f'| {label} | {len(got)} | {lifted} '
+                  f'| {got[:, 1].min():.2f}-{got[:, 1].max():.2f} '
+                  f'| {got[:, 2].min():.2f}-{got[:, 2].max():.2f} '
+                  f'| {ratio.min():.2f}-{ratio.max():.2f} |')
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
