@@ -12,8 +12,8 @@ share measured on the cloud:
   the occupancy, the vertical morphology and the open wall tops, as in the pipeline); a floor
   is laid when it reaches ``missing_floor_min_share`` (0.5);
 * the up axis (docs/method.md, "Up axis"): the shares of the surface normals within 20 deg of
-  z and of x or y (``directions.up_axis_warning``); a warning is given when the z share is under
-  0.6 of the larger other one.
+  z and of x or y (``directions.up_axis_shares``, as ``up_axis_warning`` reads them); a
+  warning is given when the z share is under 0.6 of the larger other one.
 
 Each case of the suite is measured as scanned, after each perturbation of
 ``bench/robustness.py`` whose name holds a ``--perturb`` text (``all``: every one), and scanned
@@ -50,8 +50,7 @@ def gate_shares(points: np.ndarray, params) -> tuple[float, float, float]:
     lifted = float('nan') if found is None else float(found[2])
     normals = directions.estimate_normals(pts, params.normal_radius, params.normal_max_nn,
                                           params.direction_max_samples)
-    cos_cone = np.cos(np.radians(directions.UP_CONE_DEG))
-    share = (np.abs(normals) >= cos_cone).mean(axis=0)
+    share = directions.up_axis_shares(normals)
     return lifted, float(share[2]), float(share[:2].max())
 
 

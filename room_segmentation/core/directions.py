@@ -281,6 +281,22 @@ UP_MIN_RATIO = 0.6
 share of those facing along x or y (docs/method.md, "Up axis")."""
 
 
+def up_axis_shares(normals: np.ndarray) -> np.ndarray:
+    """Share of the normals within ``UP_CONE_DEG`` of x, y and z.
+
+    Parameters
+    ----------
+    normals : (M, 3) float ndarray
+        Unit normals (sign arbitrary), M >= 1.
+
+    Returns
+    -------
+    (3,) float ndarray
+    """
+    cos_cone = np.cos(np.radians(UP_CONE_DEG))
+    return (np.abs(np.asarray(normals)) >= cos_cone).mean(axis=0)
+
+
 def up_axis_warning(normals: np.ndarray) -> str | None:
     """A one-line warning when few surfaces face up, as when a y-up cloud is read as z-up.
 
@@ -303,8 +319,7 @@ def up_axis_warning(normals: np.ndarray) -> str | None:
     """
     if len(normals) == 0:
         return None
-    cos_cone = np.cos(np.radians(UP_CONE_DEG))
-    share = (np.abs(np.asarray(normals)) >= cos_cone).mean(axis=0)
+    share = up_axis_shares(normals)
     side = int(np.argmax(share[:2]))
     if share[2] >= UP_MIN_RATIO * share[side]:
         return None
