@@ -7,6 +7,7 @@ import pytest
 from room_segmentation.core import SegmentationParams
 from room_segmentation.core.directions import (
     YAW_STEP_DEG,
+    check_up_axis,
     dominant_directions,
     estimate_dominant_directions,
     refine_axes,
@@ -217,3 +218,18 @@ def test_up_axis_warning(shares, fragment):
     else:
         assert message.startswith('few surfaces face up') and fragment in message
     assert up_axis_warning(np.zeros((0, 3))) is None
+
+
+def test_check_up_axis_on_a_room_and_on_its_side():
+    # an 8 x 8 x 2.5 m room (floor, ceiling, four walls): upright no line; turned y-up, its
+    # floor and ceiling face y (128 m2) and two walls face z (40 m2), and it warns
+    rng = np.random.default_rng(3)
+    walls = [wall_patches(yaw, offsets=(-4.0, 4.0), length=8.0, height=2.5, rng=rng)
+             for yaw in (0.0, 90.0)]
+    room = np.concatenate([floor_and_ceiling(-4.0, 4.0, rng), *walls])
+    params = SegmentationParams()
+    assert check_up_axis(room, params) is None
+    sideways = check_up_axis(room[:, [0, 2, 1]], params)
+    assert sideways is not None and sideways.startswith('few surfaces face up')
+    assert "up_axis 'y'" in sideways
+    assert check_up_axis(np.zeros((0, 3)), params) is None

@@ -39,7 +39,11 @@ from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 from room_segmentation.core import SegmentationParams, segment_rooms  # noqa: E402
 from room_segmentation.render.palette import room_colours  # noqa: E402
 from room_segmentation.ros.pointcloud2 import read_labelled_cloud  # noqa: E402
-from room_segmentation.simulation import make_demo_building  # noqa: E402
+from room_segmentation.simulation import (  # noqa: E402
+    make_demo_building,
+    simulate,
+    two_room_layout,
+)
 from room_segmentation_interfaces.msg import RoomArray  # noqa: E402
 from room_segmentation_interfaces.srv import GetRoomId  # noqa: E402
 
@@ -109,8 +113,10 @@ class Probe:
         request.point.point.x, request.point.point.y, request.point.point.z = x, y, 1.0
         return self.call(self.room_id, request)
 
-    def set_parameter(self, name: str, value: float | int):
-        if isinstance(value, int):
+    def set_parameter(self, name: str, value: float | int | str):
+        if isinstance(value, str):
+            v = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
+        elif isinstance(value, int):
             v = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
         else:
             v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(value))
@@ -473,6 +479,60 @@ def test_multi_storey_cloud_is_rejected_until_a_storey_is_chosen(session, buildi
         refused = probe.set_parameter('storey', -2)
         assert not refused.successful and 'storey' in refused.reason
     assert session['proc'].poll() is None
+
+
+def test_a_cloud_on_its_side_gets_the_up_axis_fix(session, building):
+    """A y-up cloud read as z-up: refused with the fix named, or segmented with a warning."""
+    points, seg = building
+    probe, log = session['probe'], session['log']
+    expected_room = probe.room_at(*seg.rooms[0].centroid[:2]).room_id
+
+    def y_up(p: np.ndarray) -> np.ndarray:
+        return np.column_stack([p[:, 0], p[:, 2], -p[:, 1]])
+
+    def rejected_lines() -> list[str]:  # of this cloud (an earlier test's may still come)
+        mark = f'cloud rejected ({len(points)} x 1 points'
+        return [line for line in log.read_text().splitlines() if mark in line]
+
+    def wait_for_outputs(before: dict) -> None:
+        assert probe.spin_until(
+            lambda: all(probe.counts()[n] > before[n] for n in before), timeout=60.0), \
+            log.read_text()[-3000:]
+
+    # the demo building on its side is refused as two storeys (its end walls look like
+    # floors); the refusal says why and how to fix it, and the last result is kept
+    before, target = probe.counts(), len(rejected_lines()) + 1
+    probe.pub.publish(xyz_cloud(y_up(points)))
+    assert probe.spin_until(lambda: len(rejected_lines()) >= target, timeout=60.0), \
+        log.read_text()[-3000:]
+    line = rejected_lines()[-1]
+    assert 'storeys' in line and 'few surfaces face up' in line and "up_axis 'y'" in line
+    assert probe.room_at(*seg.rooms[0].centroid[:2]).room_id == expected_room
+    # the fix works: up_axis 'y' re-segments that cloud into the building's rooms
+    try:
+        assert probe.set_parameter('up_axis', 'y').successful
+        wait_for_outputs(before)
+        assert len(probe.received['list'][-1].rooms) == seg.n_rooms
+        _, room_ids, _ = read_labelled_cloud(probe.received['cloud'][-1])
+        np.testing.assert_array_equal(room_ids, seg.labels)
+    finally:
+        assert probe.set_parameter('up_axis', 'z').successful
+    # a ray-cast scan of two rooms on its side is segmented, with the warning in the log
+    target = log.read_text().count('few surfaces face up') + 1
+    before = probe.counts()
+    scan = simulate(two_room_layout(), seed=0, n_points=150_000).points
+    probe.pub.publish(xyz_cloud(y_up(scan)))
+    wait_for_outputs(before)
+    assert probe.spin_until(lambda: log.read_text().count('few surfaces face up') >= target,
+                            timeout=10.0), log.read_text()[-3000:]
+    warned = [line for line in log.read_text().splitlines() if 'few surfaces face up' in line]
+    assert 'WARN' in warned[-1] and "up_axis 'y'" in warned[-1]
+    # the session's building again, so the node serves what the other tests expect
+    before = probe.counts()
+    probe.pub.publish(xyz_cloud(points))
+    wait_for_outputs(before)
+    assert probe.room_at(*seg.rooms[0].centroid[:2]).room_id == expected_room
+    assert session['proc'].poll() is None and 'Traceback' not in log.read_text()
 
 
 def test_node_loads_the_shipped_config(ros_env):

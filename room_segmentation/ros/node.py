@@ -20,7 +20,13 @@ from typing import Any
 import numpy as np
 from rclpy.node import Node
 
-from room_segmentation.core import Segmentation, SegmentationParams, segment_rooms
+from room_segmentation.core import (
+    Segmentation,
+    SegmentationError,
+    SegmentationParams,
+    segment_rooms,
+)
+from room_segmentation.core.directions import check_up_axis
 from room_segmentation.core.result import map_value_at
 from room_segmentation.io.axes import to_z_up
 from room_segmentation.ros import conversions
@@ -215,11 +221,16 @@ class RoomSegmentationNode(Node):
             if len(points) == 0:
                 raise CloudFormatError('cloud has no finite point')
             self._last_cloud = msg  # re-segmented when an algorithm parameter changes
-            seg = segment_rooms(to_z_up(points, up_axis), params)
+            points_z_up = to_z_up(points, up_axis)
+            seg = segment_rooms(points_z_up, params)
         except ValueError as exc:  # CloudFormatError, SegmentationError, bad parameters
+            hint = ''
+            if isinstance(exc, SegmentationError) and len(points_z_up) >= params.min_points:
+                line = check_up_axis(points_z_up, params)  # refused as on its side?
+                hint = f' ({line})' if line else ''
             self.get_logger().error(
                 f'cloud rejected ({msg.width} x {msg.height} points, frame'
-                f' {msg.header.frame_id!r}): {exc}; keeping the previous result')
+                f' {msg.header.frame_id!r}): {exc}{hint}; keeping the previous result')
             return
         if self._mailbox.closed:  # shutting down: the publishers are gone
             return
