@@ -105,6 +105,9 @@ def _floor(p: np.ndarray) -> float:
 
 _FLOORLESS = _kept(lambda p: p[:, 2] > _floor(p) + 0.1)
 _CROPPED = _kept(lambda p: p[:, 2] < _floor(p) + 2.0)
+# both at once, from the floor of the cloud as scanned (the floorless cloud's 1st percentile
+# lies about 0.1 m higher)
+_WALLS_ONLY = _kept(lambda p: np.abs(p[:, 2] - (_floor(p) + 1.05)) < 0.95)
 
 PERTURBATIONS: dict[str, Perturbation] = {
     'as scanned': _moved(lambda p, rng: p),
@@ -128,7 +131,7 @@ PERTURBATIONS: dict[str, Perturbation] = {
     'no floor, tilted 5 deg': _then(_FLOORLESS, _about_centre(_rotation(0, 5.0))),
     'no floor, thinned to 1/5': _then(_FLOORLESS, _thinned(0.2)),
     'no ceiling (cropped 2 m above the floor)': _CROPPED,
-    'no floor, no ceiling (walls only)': _then(_FLOORLESS, _CROPPED),
+    'no floor, no ceiling (walls only)': _WALLS_ONLY,
     'on its side (y up, read as z up)': _moved(lambda p, rng: p[:, [0, 2, 1]]),
 }
 

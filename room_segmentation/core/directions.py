@@ -305,7 +305,7 @@ def up_axis_warning(normals: np.ndarray) -> str | None:
     within 20 deg of z outnumber those along x or y 1.22 times or more, 0.77 times or more with
     the floor left out (the ceiling remains); a y-up cloud read as z-up has its floor facing
     along y, and the ratio falls to 0.05-0.57. So when it is under ``UP_MIN_RATIO`` (0.6), the
-    cloud is on its side, or is walls alone (no floor, no ceiling, 0.03-1.28); neither segments
+    cloud is on its side, or is walls alone (no floor, no ceiling, 0.01-1.13); neither segments
     well, and the warning names the shares and the fix.
 
     Parameters
