@@ -12,6 +12,7 @@ room_segmentation_node:
     publish_markers: true  # Publish rooms/markers (room ids and outlines for RViz)
     up_axis: 'z'  # Which input axis points up: 'z' or 'y'
     query_tolerance: 0.3  # rooms/get_room_id: a point in no room takes the nearest room within this distance [m]
+    map_storey: 0  # Several storeys: the storey (0 = lowest) of rooms/pf_map and rooms/room_map
     # --- algorithm ---
     voxel_size: 0.18  # Voxel edge length [m] (§3.1: "a side length of 18cm").
     grid_phase: 'walls'  # Where the x/y voxel boundaries lie: 'walls' = at the offset that packs the walls into the fewest columns (the same voxels however the cloud is translated); 'origin' = at multiples of voxel_size in the cloud's coordinates.
@@ -21,7 +22,7 @@ room_segmentation_node:
     outlier_min_fraction: 0.01  # Smallest share of the points a cluster needs to be kept (see outlier_gap).
     noise_lone_share: 0.02  # The cloud holds uniform noise when at least this share of its busy voxels are lone (one point, at most one busy voxel among the 26 around) and noise_min_density holds (looked at again on cells of half and a quarter of a voxel when it does not); the points of its sparse cells in mid-air are then left out of the occupancy (core/noise.py; not in the paper); 0 = off.
     noise_min_density: 5.0  # Least mean number of points per busy voxel of a cloud treated as noisy: sparser clouds have lone voxels on their surfaces [points per voxel].
-    storey: -1  # Storey to segment, 0 = lowest; -1 = the cloud must be a single storey (a multi-storey cloud is refused with its floor heights, since §3.1 would join the storeys; the CLI and segment_storeys then segment every storey alone).
+    storey: -1  # Storey to segment, 0 = lowest; -1 = every storey, each alone (segment_storeys: the CLI, the node, the bag tool), since §3.1 would join the storeys; segment_rooms refuses a multi-storey cloud with its floor heights.
     storey_min_height: 1.8  # Least floor-to-ceiling clear height of a storey [m].
     storey_min_share: 0.2  # A level is another storey's floor when room-high free space stacked over room-high free space starts there in at least this share of the footprint's stacks.
     morphology_max_run: 0  # Longest busy run [voxels] freed by the busy-free-busy-free-busy pattern; 0 = any.

@@ -17,6 +17,8 @@ NODE_KEYS = [
     ('up_axis', "'z'", "Which input axis points up: 'z' or 'y'"),
     ('query_tolerance', '0.3',
      'rooms/get_room_id: a point in no room takes the nearest room within this distance [m]'),
+    ('map_storey', '0',
+     'Several storeys: the storey (0 = lowest) of rooms/pf_map and rooms/room_map'),
 ]
 
 

@@ -19,7 +19,7 @@ from rosbags.rosbag1 import Writer as Writer1
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from room_segmentation.core import SegmentationParams, segment_rooms
+from room_segmentation.core import SegmentationParams, segment_rooms, segment_storeys
 from room_segmentation.io.axes import from_z_up, to_z_up
 from room_segmentation.render.palette import room_colours
 from room_segmentation.ros import bag_tools
@@ -146,6 +146,28 @@ def test_bag_with_y_up_cloud(tmp_path, clouds, expected):
     assert grid_origin[2] == pytest.approx(z_up[:, 2].min(), abs=expected.grid.voxel_size)
 
 
+@pytest.mark.parametrize('map_storey', [0, 1, 4])
+def test_bag_with_two_storeys(tmp_path, clouds, map_storey):
+    """Every storey labelled (as segment_storeys labels it); the maps of --map-storey."""
+    lower = clouds[-1]
+    stacked = np.vstack([lower, lower + [0.0, 0.0, np.ptp(lower[:, 2]) + 0.3]])
+    stacked = stacked.astype(np.float32).astype(np.float64)
+    in_bag = write_bag(tmp_path / 'in', [stacked], 'sqlite3')
+    assert bag_tools.run_bag(bag_args(str(in_bag), '--topic', TOPIC,
+                                      '--map-storey', str(map_storey))) == 0
+    outputs = read_outputs(tmp_path / 'in_rooms')
+    building = segment_storeys(stacked)
+    assert len(building.storeys) == 2 and all(s is not None for s in building.storeys)
+    (_, labelled), = outputs['/rooms/cloud']
+    _, room_ids, _ = read_labelled_cloud(labelled)
+    np.testing.assert_array_equal(room_ids, building.labels)
+    shown = building.storeys[min(map_storey, 1)]  # storey 4 is not there: the nearest, 1
+    (_, room_map), = outputs['/rooms/room_map']
+    cells = np.asarray(room_map.data).reshape(room_map.info.height, room_map.info.width).T
+    np.testing.assert_array_equal(cells, np.minimum(shown.room_map, 127))
+    assert room_map.info.origin.position.z == pytest.approx(shown.grid.origin[2])
+
+
 def test_bag_every_nth_skips_clouds_that_cannot_be_segmented(tmp_path, clouds, capsys):
     in_bag = write_bag(tmp_path / 'in', clouds, 'sqlite3')
     out = tmp_path / 'every'
@@ -162,6 +184,7 @@ def test_bag_every_nth_skips_clouds_that_cannot_be_segmented(tmp_path, clouds, c
     (['--topic', '/nope'], 'topic /nope is not in the bag (topics: /chatter, /map)'),
     (['--topic', '/chatter'], 'has type std_msgs/msg/String'),
     (['--topic', TOPIC, '--every', '0'], '--every must be >= 1'),
+    (['--topic', TOPIC, '--map-storey', '-1'], '--map-storey must be >= 0'),
     (['--topic', TOPIC, '--output', 'in'], 'exists already'),
 ])
 def test_bag_errors_are_one_line_and_write_nothing(tmp_path, clouds, capsys, argv, message):

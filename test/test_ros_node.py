@@ -39,11 +39,7 @@ from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 from room_segmentation.core import SegmentationParams, segment_rooms  # noqa: E402
 from room_segmentation.render.palette import room_colours  # noqa: E402
 from room_segmentation.ros.pointcloud2 import read_labelled_cloud  # noqa: E402
-from room_segmentation.simulation import (  # noqa: E402
-    make_demo_building,
-    simulate,
-    two_room_layout,
-)
+from room_segmentation.simulation import make_demo_building  # noqa: E402
 from room_segmentation_interfaces.msg import RoomArray  # noqa: E402
 from room_segmentation_interfaces.srv import GetRoomId  # noqa: E402
 
@@ -56,7 +52,7 @@ OUTPUTS = {'cloud': PointCloud2, 'pf_map': OccupancyGrid, 'room_map': OccupancyG
 
 
 def xyz_cloud(points: np.ndarray, frame: str = FRAME, dtype: str = '<f4',
-              padding: int = 0) -> PointCloud2:
+              padding: int = 0, stamp: int = 1234) -> PointCloud2:
     """An unorganized PointCloud2 with x, y, z of ``dtype`` and ``padding`` extra bytes."""
     dt = np.dtype(dtype)
     step = 3 * dt.itemsize + padding
@@ -64,7 +60,7 @@ def xyz_cloud(points: np.ndarray, frame: str = FRAME, dtype: str = '<f4',
     table[:, :3 * dt.itemsize] = np.ascontiguousarray(points, dtype=dt).view(np.uint8)
     msg = PointCloud2()
     msg.header.frame_id = frame
-    msg.header.stamp.sec = 1234
+    msg.header.stamp.sec = stamp
     msg.height, msg.width = 1, len(points)
     datatype = PointField.FLOAT32 if dt.itemsize == 4 else PointField.FLOAT64
     msg.fields = [PointField(name=n, offset=k * dt.itemsize, datatype=datatype, count=1)
@@ -448,90 +444,141 @@ def test_malformed_clouds_are_rejected_and_the_node_survives(session, building):
     assert 'no z field' in log and 'Traceback' not in log
 
 
-def test_multi_storey_cloud_is_rejected_until_a_storey_is_chosen(session, building):
+def served(probe: Probe, n_points: int, since: dict, timeout: float = 60.0,
+           stamp: int | None = None) -> bool:
+    """Spin until every output came again since ``since``, for a cloud of ``n_points``.
+
+    A re-segmentation of an older cloud (after a parameter change) may be published first;
+    ``stamp`` (the cloud's header.stamp.sec) tells clouds of one size apart.
+    """
+    def done() -> bool:
+        cloud, rooms = probe.received['cloud'][-1], probe.received['list'][-1]
+        return (all(probe.counts()[n] > since[n] for n in since) and cloud.width == n_points
+                and rooms.header.stamp == cloud.header.stamp
+                and (stamp is None or cloud.header.stamp.sec == stamp))
+    return probe.spin_until(done, timeout=timeout)
+
+
+def serve_building_again(probe: Probe, points: np.ndarray, log: Path) -> None:
+    """Publish the session's building and wait until the node serves it again.
+
+    The building is sent with a stamp of its own, so a re-segmentation of the cloud before
+    it (after a parameter change) is not taken for it, and sent again if that one came last.
+    """
+    for _ in range(2):
+        before = probe.counts()
+        probe.pub.publish(xyz_cloud(points, stamp=4321))
+        assert served(probe, len(points), before, stamp=4321), log.read_text()[-3000:]
+        probe.spin_until(lambda: False, timeout=1.0)  # a run still going would land here
+        if probe.received['cloud'][-1].header.stamp.sec == 4321:
+            return
+    raise AssertionError('the node does not serve the building again')
+
+
+def test_every_storey_of_a_multi_storey_cloud_is_served(session, building):
     points, seg = building
-    probe = session['probe']
-    log = session['log']
-    upper = points + [0.0, 0.0, points[:, 2].max() - points[:, 2].min() + 0.3]
-    stacked = np.vstack([points, upper])
+    probe, log = session['probe'], session['log']
+    shift = points[:, 2].max() - points[:, 2].min() + 0.3
+    stacked = np.vstack([points, points + [0.0, 0.0, shift]])
+    n = len(points)
     before = probe.counts()
-    expected_room = probe.room_at(*seg.rooms[0].centroid[:2]).room_id
-    target = log.read_text().count('cloud rejected') + 1
     probe.pub.publish(xyz_cloud(stacked))
-    assert probe.spin_until(lambda: log.read_text().count('cloud rejected') >= target,
-                            timeout=60.0), log.read_text()[-3000:]
-    assert 'holds 2 storeys' in log.read_text()
-    assert probe.counts() == before
-    assert probe.room_at(*seg.rooms[0].centroid[:2]).room_id == expected_room
-    # choosing the upper storey re-segments the rejected cloud
-    assert probe.set_parameter('storey', 1).successful
     try:
-        assert probe.spin_until(lambda: min(probe.counts().values()) > min(before.values()),
-                                timeout=60.0), log.read_text()[-3000:]
+        assert served(probe, len(stacked), before), log.read_text()[-3000:]
+        assert 'on 2 storeys' in log.read_text()
+        # rooms/cloud: both storeys labelled, with room ids of their own
         _, room_ids, _ = read_labelled_cloud(probe.received['cloud'][-1])
-        assert len(room_ids) == len(stacked)
-        assert (room_ids[:len(points)] == -1).all()               # the lower storey
-        assert (room_ids[len(points):] >= 0).mean() > 0.8
-        # the upper storey is a copy of the building: the same rooms, give or take one
+        lower, upper = room_ids[:n], room_ids[n:]
+        assert (lower >= 0).mean() > 0.8 and (upper >= 0).mean() > 0.8
+        assert not set(lower[lower >= 0]) & set(upper[upper >= 0])
+        # rooms/list: the rooms of both storeys, each with its storey; the upper storey is a
+        # copy of the building, so each storey has its rooms, give or take one
+        rooms = probe.received['list'][-1].rooms
+        by_storey = {k: [r for r in rooms if r.storey == k] for k in (0, 1)}
+        assert len(rooms) == len(by_storey[0]) + len(by_storey[1])
+        assert all(abs(len(by_storey[k]) - seg.n_rooms) <= 1 for k in (0, 1))
+        assert {r.room_id for r in by_storey[1]} == set(upper[upper >= 0])
+        assert all((r.centroid.z > shift) == (r.storey == 1) for r in rooms)
+        # rooms/get_room_id: z picks the storey
+        x, y = seg.rooms[0].centroid[:2]
+        z0 = float(points[:, 2].min()) + 1.0
+        request = GetRoomId.Request()
+        request.point.point.x, request.point.point.y = float(x), float(y)
+        answers = []
+        for z in (z0, z0 + shift):
+            request.point.point.z = z
+            answers.append(probe.call(probe.room_id, request))
+        assert all(a.found for a in answers), [a.message for a in answers]
+        assert [a.room.storey for a in answers] == [0, 1]
+        assert answers[0].room_id in set(lower) and answers[1].room_id in set(upper)
+        # rooms/room_map: storey 0's; map_storey 1 publishes storey 1's, at its own height
+        maps = len(probe.received['room_map'])
+        low_map = probe.received['room_map'][-1]
+        assert probe.set_parameter('map_storey', 1).successful
+        assert probe.spin_until(lambda: len(probe.received['room_map']) > maps, timeout=10.0)
+        high_map = probe.received['room_map'][-1]
+        assert high_map.info.origin.position.z > low_map.info.origin.position.z + shift - 0.5
+        cells = np.asarray(high_map.data, dtype=np.int8)
+        assert set(cells[cells >= 0]) <= set(upper[upper >= 0])
+        answer = probe.call(probe.room_map, GetMap.Request())
+        assert answer.map.info.origin.position.z == high_map.info.origin.position.z
+        # storey = 1 segments the upper storey alone
+        before = probe.counts()
+        assert probe.set_parameter('storey', 1).successful
+        assert served(probe, len(stacked), before), log.read_text()[-3000:]
+        _, room_ids, _ = read_labelled_cloud(probe.received['cloud'][-1])
+        assert (room_ids[:n] == -1).all() and (room_ids[n:] >= 0).mean() > 0.8
         assert abs(len(probe.received['list'][-1].rooms) - seg.n_rooms) <= 1
     finally:
+        assert probe.set_parameter('map_storey', 0).successful
         assert probe.set_parameter('storey', -1).successful
         refused = probe.set_parameter('storey', -2)
         assert not refused.successful and 'storey' in refused.reason
+        serve_building_again(probe, points, log)
+    assert probe.room_at(*seg.rooms[0].centroid[:2]).room_id == seg.rooms[0].room_id
     assert session['proc'].poll() is None
 
 
 def test_a_cloud_on_its_side_gets_the_up_axis_fix(session, building):
-    """A y-up cloud read as z-up: refused with the fix named, or segmented with a warning."""
+    """A y-up cloud read as z-up: segmented with a warning that names the fix, which works."""
     points, seg = building
     probe, log = session['probe'], session['log']
-    expected_room = probe.room_at(*seg.rooms[0].centroid[:2]).room_id
+    y_up = np.column_stack([points[:, 0], points[:, 2], -points[:, 1]])
 
-    def y_up(p: np.ndarray) -> np.ndarray:
-        return np.column_stack([p[:, 0], p[:, 2], -p[:, 1]])
+    def warnings() -> list[str]:
+        return [line for line in log.read_text().splitlines() if 'few surfaces face up' in line]
 
-    def rejected_lines() -> list[str]:  # of this cloud (an earlier test's may still come)
-        mark = f'cloud rejected ({len(points)} x 1 points'
-        return [line for line in log.read_text().splitlines() if mark in line]
-
-    def wait_for_outputs(before: dict) -> None:
-        assert probe.spin_until(
-            lambda: all(probe.counts()[n] > before[n] for n in before), timeout=60.0), \
-            log.read_text()[-3000:]
-
-    # the demo building on its side is refused as two storeys (its end walls look like
-    # floors); the refusal says why and how to fix it, and the last result is kept
-    before, target = probe.counts(), len(rejected_lines()) + 1
-    probe.pub.publish(xyz_cloud(y_up(points)))
-    assert probe.spin_until(lambda: len(rejected_lines()) >= target, timeout=60.0), \
-        log.read_text()[-3000:]
-    line = rejected_lines()[-1]
-    assert 'storeys' in line and 'few surfaces face up' in line and "up_axis 'y'" in line
-    assert probe.room_at(*seg.rooms[0].centroid[:2]).room_id == expected_room
-    # the fix works: up_axis 'y' re-segments that cloud into the building's rooms
+    # the building on its side: its end walls look like floors, so it is cut into two
+    # "storeys"; each is segmented and its warning logged
+    target = len(warnings()) + 1
+    before = probe.counts()
+    probe.pub.publish(xyz_cloud(y_up))
     try:
+        assert served(probe, len(y_up), before), log.read_text()[-3000:]
+        assert probe.spin_until(lambda: len(warnings()) >= target, timeout=10.0)
+        assert '[WARN]' in warnings()[-1] and "up_axis 'y'" in warnings()[-1]
+        # the fix: up_axis 'y' re-segments that cloud into the building's rooms
+        before = probe.counts()
         assert probe.set_parameter('up_axis', 'y').successful
-        wait_for_outputs(before)
+        assert served(probe, len(y_up), before), log.read_text()[-3000:]
         assert len(probe.received['list'][-1].rooms) == seg.n_rooms
         _, room_ids, _ = read_labelled_cloud(probe.received['cloud'][-1])
         np.testing.assert_array_equal(room_ids, seg.labels)
-    finally:
+        # a cloud on its side that is refused says so too: here a storey it does not hold
+        before = probe.counts()
         assert probe.set_parameter('up_axis', 'z').successful
-    # a ray-cast scan of two rooms on its side is segmented, with the warning in the log
-    target = log.read_text().count('few surfaces face up') + 1
-    before = probe.counts()
-    scan = simulate(two_room_layout(), seed=0, n_points=150_000).points
-    probe.pub.publish(xyz_cloud(y_up(scan)))
-    wait_for_outputs(before)
-    assert probe.spin_until(lambda: log.read_text().count('few surfaces face up') >= target,
-                            timeout=10.0), log.read_text()[-3000:]
-    warned = [line for line in log.read_text().splitlines() if 'few surfaces face up' in line]
-    assert 'WARN' in warned[-1] and "up_axis 'y'" in warned[-1]
-    # the session's building again, so the node serves what the other tests expect
-    before = probe.counts()
-    probe.pub.publish(xyz_cloud(points))
-    wait_for_outputs(before)
-    assert probe.room_at(*seg.rooms[0].centroid[:2]).room_id == expected_room
+        assert served(probe, len(y_up), before), log.read_text()[-3000:]
+        mark = f'cloud rejected ({len(y_up)} x 1 points'
+        target = log.read_text().count(mark) + 1
+        assert probe.set_parameter('storey', 5).successful
+        assert probe.spin_until(lambda: log.read_text().count(mark) >= target, timeout=60.0)
+        line = [ln for ln in log.read_text().splitlines() if mark in ln][-1]
+        assert 'storey=5' in line and 'few surfaces face up' in line and "up_axis 'y'" in line
+    finally:
+        assert probe.set_parameter('storey', -1).successful
+        assert probe.set_parameter('up_axis', 'z').successful
+        serve_building_again(probe, points, log)
+    assert probe.room_at(*seg.rooms[0].centroid[:2]).room_id == seg.rooms[0].room_id
     assert session['proc'].poll() is None and 'Traceback' not in log.read_text()
 
 

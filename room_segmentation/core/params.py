@@ -199,9 +199,9 @@ class SegmentationParams:
     """Least mean number of points per busy voxel of a cloud treated as noisy: sparser clouds
     have lone voxels on their surfaces [points per voxel]."""
     storey: int = -1
-    """Storey to segment, 0 = lowest; -1 = the cloud must be a single storey (a multi-storey
-    cloud is refused with its floor heights, since §3.1 would join the storeys; the CLI and
-    segment_storeys then segment every storey alone)."""
+    """Storey to segment, 0 = lowest; -1 = every storey, each alone (segment_storeys: the CLI,
+    the node, the bag tool), since §3.1 would join the storeys; segment_rooms refuses a
+    multi-storey cloud with its floor heights."""
     storey_min_height: float = 1.8
     """Least floor-to-ceiling clear height of a storey [m]."""
     storey_min_share: float = 0.2
@@ -453,7 +453,7 @@ class SegmentationParams:
 
 NODE_ONLY_KEYS = frozenset({
     'input_qos_reliability', 'input_qos_durability', 'input_qos_depth', 'min_interval_s',
-    'use_sim_time', 'publish_markers', 'up_axis', 'query_tolerance',
+    'use_sim_time', 'publish_markers', 'up_axis', 'query_tolerance', 'map_storey',
 })
 """Keys of config/room_segmentation.yaml that belong to the ROS node, not to the algorithm."""
 

@@ -284,6 +284,23 @@ class BuildingSegmentation:
                 return k
         return None
 
+    def storey_of_height(self, z: float) -> int:
+        """Index of the storey that height ``z`` [m] (z up) falls in; 0 for one storey.
+
+        The storeys are separated inside their slabs (``levels.splits``), so a point on a
+        floor or under a ceiling belongs to the storey it stands in.
+        """
+        if self.levels is None:
+            return 0
+        return int(self.levels.index_of(np.array([float(z)]))[0])
+
+    def nearest_result(self, k: int) -> tuple[int, Segmentation]:
+        """``(k', result)`` of the segmented storey nearest storey ``k`` (the lower on a tie).
+
+        For the outputs that show one storey (a 2D map): storey ``k`` when it was segmented.
+        """
+        return min(self.results, key=lambda item: (abs(item[0] - k), item[0]))
+
     def room_at(self, xyz: np.ndarray, max_distance: float = 0.0) -> np.ndarray:
         """Room id of each query point ``xyz`` : (M, 3) [m], z choosing the storey.
 

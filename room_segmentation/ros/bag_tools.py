@@ -24,7 +24,7 @@ from typing import Any, Iterator
 
 import numpy as np
 
-from room_segmentation.core import SegmentationParams, segment_rooms
+from room_segmentation.core import SegmentationParams, segment_storeys
 from room_segmentation.io.axes import UP_AXES, to_z_up
 from room_segmentation.ros import conversions
 from room_segmentation.ros.msg_types import MsgTypes, rosbags_types
@@ -61,6 +61,10 @@ def configure_bag_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentPa
                         help='parameter file (flat or ROS params-file layout)')
     parser.add_argument('--up', choices=UP_AXES, default='z',
                         help='axis of the cloud frame that points up (default z)')
+    parser.add_argument('--map-storey', type=int, default=0, metavar='K',
+                        help='a cloud of several storeys: write the PF map and room map of'
+                             ' storey K (0 = lowest, the default; the nearest segmented one'
+                             ' when K is not there); the labelled cloud holds every storey')
     return parser
 
 
@@ -154,8 +158,16 @@ def ros2_cloud(types: MsgTypes, msg: Any) -> Any:
 
 
 def segmentation_messages(types: MsgTypes, msg: Any, params: SegmentationParams,
-                          up_axis: str = 'z') -> tuple[dict[str, Any], Any]:
-    """Segment one cloud; the output messages by topic, and the ``Segmentation``.
+                          up_axis: str = 'z', map_storey: int = 0) -> tuple[dict[str, Any], Any]:
+    """Segment one cloud, every storey alone; the output messages by topic, and the result.
+
+    The labelled cloud holds every storey; the two maps are those of storey ``map_storey``
+    (the nearest segmented one when it is not there), as the node publishes them.
+
+    Returns
+    -------
+    messages : dict of topic -> message
+    building : BuildingSegmentation
 
     Raises
     ------
@@ -165,14 +177,16 @@ def segmentation_messages(types: MsgTypes, msg: Any, params: SegmentationParams,
     points = cloud_to_xyz(msg)
     if len(points) == 0:
         raise CloudFormatError('cloud has no finite point')
-    seg = segment_rooms(to_z_up(points, up_axis), params)
+    building = segment_storeys(to_z_up(points, up_axis), params)
+    seg = building.nearest_result(map_storey)[1]
     header = _header(types, msg.header)
-    rgb = conversions.point_colours(seg.labels)
+    labels = building.labels
+    rgb = conversions.point_colours(labels)
     return {
-        '/rooms/cloud': labelled_cloud(types, header, points, seg.labels, rgb),
+        '/rooms/cloud': labelled_cloud(types, header, points, labels, rgb),
         '/rooms/pf_map': conversions.pf_map_grid(types, header, seg, up_axis),
         '/rooms/room_map': conversions.room_map_grid(types, header, seg, up_axis),
-    }, seg
+    }, building
 
 
 # --- bag -------------------------------------------------------------------------------------
@@ -208,6 +222,8 @@ def _run_bag(args: argparse.Namespace) -> Path:
     in_bag = Path(args.in_bag)
     if args.every is not None and args.every < 1:
         raise BagError(f'--every must be >= 1, got {args.every}')
+    if args.map_storey < 0:
+        raise BagError(f'--map-storey must be >= 0, got {args.map_storey}')
     out = Path(args.output) if args.output else _default_output(in_bag)
     if out.exists():
         raise BagError(f'{out} exists already; remove it or pass another --output')
@@ -221,7 +237,8 @@ def _run_bag(args: argparse.Namespace) -> Path:
         indices = selected_indices(count, args.every)
         if not indices:
             raise BagError(f'topic {args.topic} has no messages')
-        results = list(_segment_clouds(reader, args.topic, indices, params, args.up))
+        results = list(_segment_clouds(reader, args.topic, indices, params, args.up,
+                                       args.map_storey))
     finally:
         reader.close()
     if not results:
@@ -231,19 +248,23 @@ def _run_bag(args: argparse.Namespace) -> Path:
 
 
 def _segment_clouds(reader: Any, topic: str, indices: list[int], params: SegmentationParams,
-                    up_axis: str) -> Iterator[tuple[int, dict[str, Any]]]:
+                    up_axis: str, map_storey: int) -> Iterator[tuple[int, dict[str, Any]]]:
     types = rosbags_types(_typestore())
     for k, stamp, msg in iter_clouds(reader, topic, indices):
         started = time.monotonic()
         try:
-            messages, seg = segmentation_messages(types, msg, params, up_axis)
+            messages, seg = segmentation_messages(types, msg, params, up_axis, map_storey)
         except ValueError as exc:
             if len(indices) == 1:
                 raise
             print(f'cloud {k} (t={stamp * 1e-9:.3f} s) skipped: {exc}', file=sys.stderr)
             continue
+        storeys = f' on {len(seg.storeys)} storeys' if len(seg.storeys) > 1 else ''
         print(f'cloud {k} (t={stamp * 1e-9:.3f} s): {msg.width * msg.height} points,'
-              f' {seg.n_rooms} rooms, {time.monotonic() - started:.1f} s', file=sys.stderr)
+              f' {seg.n_rooms} rooms{storeys}, {time.monotonic() - started:.1f} s',
+              file=sys.stderr)
+        for line in seg.warnings:
+            print(f'room-segmentation: warning: cloud {k}: {line}', file=sys.stderr)
         yield stamp, messages
 
 

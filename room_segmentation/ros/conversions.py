@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from room_segmentation.core import Segmentation
+from room_segmentation.core import BuildingSegmentation, Segmentation
 from room_segmentation.io.axes import from_z_up
 
 ROOM_ID_OVERFLOW = 127
@@ -106,9 +106,22 @@ def point_colours(room_ids: np.ndarray) -> np.ndarray:
     return np.asarray(room_colours(ids), dtype=np.uint8)[inverse.reshape(-1)]
 
 
-def room_messages(room_cls: Any, point_cls: Any, seg: Segmentation,
+def storey_results(result: Segmentation | BuildingSegmentation) -> list[tuple[int, Segmentation]]:
+    """``(storey, Segmentation)`` of each segmented storey; a ``Segmentation`` is storey 0."""
+    if isinstance(result, BuildingSegmentation):
+        return result.results
+    return [(0, result)]
+
+
+def room_messages(room_cls: Any, point_cls: Any, result: Segmentation | BuildingSegmentation,
                   up_axis: str = 'z') -> list:
-    """room_segmentation_interfaces/Room for every room of ``seg``, in the input frame."""
+    """room_segmentation_interfaces/Room for every room of every storey, in the input frame."""
+    return [message for k, seg in storey_results(result)
+            for message in _storey_room_messages(room_cls, point_cls, seg, k, up_axis)]
+
+
+def _storey_room_messages(room_cls: Any, point_cls: Any, seg: Segmentation, storey: int,
+                          up_axis: str) -> list:
     out = []
     for room in seg.rooms:
         centroid = from_z_up(np.asarray(room.centroid, dtype=np.float64)[None], up_axis)[0]
@@ -116,7 +129,7 @@ def room_messages(room_cls: Any, point_cls: Any, seg: Segmentation,
                             up_axis)
         lo, hi = corners.min(axis=0), corners.max(axis=0)
         out.append(room_cls(
-            room_id=int(room.room_id), area_m2=float(room.area_m2),
+            room_id=int(room.room_id), storey=int(storey), area_m2=float(room.area_m2),
             centroid=point_cls(x=float(centroid[0]), y=float(centroid[1]),
                                z=float(centroid[2])),
             point_count=int(room.point_count),
@@ -152,21 +165,33 @@ def room_outline(room_map: np.ndarray, room_id: int) -> np.ndarray:
     return np.concatenate([vertical, horizontal]).astype(np.float64)
 
 
-def room_markers(header: Any, seg: Segmentation, up_axis: str = 'z') -> Any:
+def room_markers(header: Any, result: Segmentation | BuildingSegmentation,
+                 up_axis: str = 'z') -> Any:
     """``rooms/markers``: the room id as text at each centroid and each room's outline.
 
-    The outline is a LINE_LIST of the room's 2D cell boundary, drawn at the floor of the room
-    (its bounding-box minimum height). A DELETEALL marker first clears older rooms in RViz.
+    The outline is a LINE_LIST of the room's 2D cell boundary (on its storey's room map),
+    drawn at the floor of the room (its bounding-box minimum height), for the rooms of every
+    storey. A DELETEALL marker first clears older rooms in RViz.
 
     Returns
     -------
     visualization_msgs/MarkerArray
     """
-    from geometry_msgs.msg import Point
-    from std_msgs.msg import ColorRGBA
     from visualization_msgs.msg import Marker, MarkerArray
 
     markers = [Marker(header=header, ns='rooms', id=0, action=Marker.DELETEALL)]
+    for _, seg in storey_results(result):
+        markers += _storey_markers(header, seg, up_axis)
+    return MarkerArray(markers=markers)
+
+
+def _storey_markers(header: Any, seg: Segmentation, up_axis: str) -> list:
+    """The text and outline markers of the rooms of one storey's result."""
+    from geometry_msgs.msg import Point
+    from std_msgs.msg import ColorRGBA
+    from visualization_msgs.msg import Marker
+
+    markers = []
     colours = point_colours(np.array([r.room_id for r in seg.rooms], dtype=np.int64))
     s = float(seg.grid.voxel_size)
     for room, rgb in zip(seg.rooms, colours):
@@ -194,4 +219,4 @@ def room_markers(header: Any, seg: Segmentation, up_axis: str = 'z') -> Any:
         outline.scale.x = 0.25 * s
         outline.color = ColorRGBA(r=r, g=g, b=b, a=1.0)
         markers.append(outline)
-    return MarkerArray(markers=markers)
+    return markers

@@ -1,8 +1,8 @@
 """The ``room_segmentation_node``: PointCloud2 in; labelled cloud, maps, rooms and services out.
 
 The node only converts and schedules; the segmentation is
-:func:`room_segmentation.core.segment_rooms`. See docs/ros.md for topics, services and
-parameters.
+:func:`room_segmentation.core.segment_storeys` (every storey of a cloud, each alone). See
+docs/ros.md for topics, services and parameters.
 
 Threads: the rclpy executor (subscription, services, parameter callbacks) and one worker thread
 that runs the pipeline, so services are answered while a segmentation runs. A cloud that arrives
@@ -12,7 +12,7 @@ already waiting: only the newest is kept.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import threading
 import time
 from typing import Any
@@ -21,10 +21,11 @@ import numpy as np
 from rclpy.node import Node
 
 from room_segmentation.core import (
+    BuildingSegmentation,
     Segmentation,
     SegmentationError,
     SegmentationParams,
-    segment_rooms,
+    segment_storeys,
 )
 from room_segmentation.core.directions import check_up_axis
 from room_segmentation.core.result import map_value_at
@@ -41,13 +42,20 @@ NODE_NAME = 'room_segmentation_node'
 class _Result:
     """The last good segmentation and the messages published for it."""
 
-    segmentation: Segmentation
+    building: BuildingSegmentation
     header: Any
     up_axis: str
+    map_storey: int
+    """The storey whose 2D maps are published (``building.nearest_result(map_storey)``)."""
     room_map: Any
     rooms: dict
-    query_map: tuple | None = None
-    """(query_tolerance [m], ``segmentation.room_map_within`` of it) for rooms/get_room_id."""
+    query_maps: dict = field(default_factory=dict)
+    """storey -> (query_tolerance [m], that storey's ``room_map_within`` of it), made on first
+    use by rooms/get_room_id."""
+
+    @property
+    def map_segmentation(self) -> Segmentation:
+        return self.building.nearest_result(self.map_storey)[1]
 
 
 class _LatestCloud:
@@ -193,6 +201,8 @@ class RoomSegmentationNode(Node):
             self.get_logger().info(
                 f'parameters changed ({", ".join(changed)}): re-segmenting the last cloud')
             self._mailbox.put(self._last_cloud)
+        elif 'map_storey' in node and self._result is not None:
+            self._publish_maps(self._result, int(node['map_storey']))
         return SetParametersResult(successful=True)
 
     # --- input and worker -----------------------------------------------------------------
@@ -222,7 +232,7 @@ class RoomSegmentationNode(Node):
                 raise CloudFormatError('cloud has no finite point')
             self._last_cloud = msg  # re-segmented when an algorithm parameter changes
             points_z_up = to_z_up(points, up_axis)
-            seg = segment_rooms(points_z_up, params)
+            building = segment_storeys(points_z_up, params)
         except ValueError as exc:  # CloudFormatError, SegmentationError, bad parameters
             hint = ''
             if isinstance(exc, SegmentationError) and len(points_z_up) >= params.min_points:
@@ -234,33 +244,54 @@ class RoomSegmentationNode(Node):
             return
         if self._mailbox.closed:  # shutting down: the publishers are gone
             return
-        self._publish(msg.header, points, seg, up_axis)
-        for line in seg.warnings:
+        result = self._publish(msg.header, points, building, up_axis)
+        for k, reason in building.errors.items():
+            self.get_logger().warning(f'storey {k} of {len(building.storeys)} not segmented:'
+                                      f' {reason}')
+        for line in building.warnings:
             self.get_logger().warning(line)
+        storeys = ''
+        if len(building.storeys) > 1:
+            storeys = (f' on {len(building.storeys)} storeys (rooms/pf_map and rooms/room_map:'
+                       f' storey {building.nearest_result(result.map_storey)[0]})')
         self.get_logger().info(
-            f'segmented {len(points)} points into {seg.n_rooms} rooms in'
+            f'segmented {len(points)} points into {building.n_rooms} rooms{storeys} in'
             f' {time.monotonic() - started:.2f} s')
 
-    def _publish(self, header: Any, points: np.ndarray, seg: Segmentation,
-                 up_axis: str) -> None:
+    def _publish(self, header: Any, points: np.ndarray, building: BuildingSegmentation,
+                 up_axis: str) -> _Result:
         t = self._types
-        room_map = conversions.room_map_grid(t, header, seg, up_axis)
-        if seg.rooms and max(r.room_id for r in seg.rooms) > conversions.ROOM_ID_OVERFLOW - 1:
+        if building.rooms and (max(r.room_id for r in building.rooms)
+                               > conversions.ROOM_ID_OVERFLOW - 1):
             self.get_logger().warning(
                 f'room ids above {conversions.ROOM_ID_OVERFLOW - 1} are stored as'
                 f' {conversions.ROOM_ID_OVERFLOW} in rooms/room_map; use rooms/cloud or'
                 ' rooms/get_room_id for exact ids')
-        rooms = conversions.room_messages(self._room_cls, t.Point, seg, up_axis)
-        self._result = _Result(seg, header, up_axis, room_map,
-                               {r.room_id: r for r in rooms})
-        rgb = conversions.point_colours(seg.labels)
-        self._pub_cloud.publish(labelled_cloud(t, header, points, seg.labels, rgb))
-        self._pub_pf.publish(conversions.pf_map_grid(t, header, seg, up_axis))
-        self._pub_room_map.publish(room_map)
+        rooms = conversions.room_messages(self._room_cls, t.Point, building, up_axis)
+        map_storey = int(self._node_values['map_storey'])
+        result = _Result(building, header, up_axis, map_storey, None,
+                         {r.room_id: r for r in rooms})
+        labels = building.labels
+        rgb = conversions.point_colours(labels)
+        self._pub_cloud.publish(labelled_cloud(t, header, points, labels, rgb))
+        self._publish_maps(result, map_storey)
+        self._result = result
         self._pub_rooms.publish(self._room_array_cls(
-            header=header, resolution=float(seg.grid.voxel_size), rooms=rooms))
+            header=header, resolution=float(building.results[0][1].grid.voxel_size),
+            rooms=rooms))
         if self._node_values['publish_markers']:
-            self._pub_markers.publish(conversions.room_markers(header, seg, up_axis))
+            self._pub_markers.publish(conversions.room_markers(header, building, up_axis))
+        return result
+
+    def _publish_maps(self, result: _Result, map_storey: int) -> None:
+        """Publish rooms/pf_map and rooms/room_map of storey ``map_storey`` (or the nearest)."""
+        result.map_storey = map_storey
+        seg = result.map_segmentation
+        result.room_map = conversions.room_map_grid(self._types, result.header, seg,
+                                                    result.up_axis)
+        self._pub_pf.publish(conversions.pf_map_grid(self._types, result.header, seg,
+                                                     result.up_axis))
+        self._pub_room_map.publish(result.room_map)
 
     # --- services -------------------------------------------------------------------------
     def _get_room_id(self, request: Any, response: Any) -> Any:
@@ -279,16 +310,23 @@ class RoomSegmentationNode(Node):
             return response
         p = request.point.point
         xyz = to_z_up(np.array([[p.x, p.y, p.z]]), result.up_axis)
-        seg = result.segmentation
+        building = result.building
+        storey = building.storey_of_height(xyz[0, 2])
+        seg = building.storeys[storey]
+        if seg is None:
+            response.message = (f'point is on storey {storey}, which was not segmented'
+                                f' ({building.errors.get(storey, "")})')
+            return response
         ij = seg.grid.cell_of_xy(xyz[:, :2])[0]
         nx, ny = seg.room_map.shape
         if not (0 <= ij[0] < nx and 0 <= ij[1] < ny):
             response.message = 'point is outside the segmented map'
             return response
         tolerance = float(self._node_values['query_tolerance'])
-        if result.query_map is None or result.query_map[0] != tolerance:
-            result.query_map = (tolerance, seg.room_map_within(tolerance))  # made on first use
-        room_id = int(map_value_at(result.query_map[1], seg.grid, xyz[:, :2])[0])
+        cached = result.query_maps.get(storey)
+        if cached is None or cached[0] != tolerance:  # made on first use
+            cached = result.query_maps[storey] = (tolerance, seg.room_map_within(tolerance))
+        room_id = int(map_value_at(cached[1], seg.grid, xyz[:, :2])[0])
         if room_id < 0:
             response.message = ('point is inside the map but in no room (none within'
                                 f' query_tolerance = {tolerance:g} m)')

@@ -50,6 +50,12 @@ NODE_PARAMETERS: dict[str, NodeParameter] = {
         True, Boolean(), 'Publish rooms/markers (room ids and outlines for RViz).'),
     'up_axis': NodeParameter(
         'z', Options(('z', 'y')), 'Axis of the input frame that points up.'),
+    'map_storey': NodeParameter(
+        0, Interval(int, 0, 1000),
+        'When the cloud holds several storeys: the storey (0 = lowest) whose maps'
+        ' rooms/pf_map, rooms/room_map and rooms/get_room_map carry (the nearest segmented one'
+        ' when it is not there); rooms/cloud, rooms/list, rooms/markers and rooms/get_room_id'
+        ' cover every storey. Setting it publishes the maps of that storey of the last result.'),
     'query_tolerance': NodeParameter(
         QUERY_TOLERANCE, Interval(float, 0.0, 5.0),
         'A rooms/get_room_id point whose room-map cell is in no room gets the room of the'

@@ -1,7 +1,11 @@
 # Facts about one segmented room (Bobkov et al., ICME 2017), in the frame of the input cloud.
 
-# Room id as used in rooms/cloud (field room_id) and rooms/room_map; 0, 1, ...
+# Room id as used in rooms/cloud (field room_id) and rooms/room_map; 0, 1, ... (unique across
+# the storeys of a multi-storey cloud).
 int32 room_id
+
+# Storey of the room: 0 = the lowest storey of the cloud (0 for a single-storey cloud).
+uint32 storey
 
 # Floor area: number of 2D map cells of the room times resolution^2 [m^2].
 float64 area_m2
