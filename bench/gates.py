@@ -12,14 +12,16 @@ share measured on the cloud:
   the occupancy, the vertical morphology and the open wall tops, as in the pipeline); a floor
   is laid when it reaches ``missing_floor_min_share`` (0.5);
 * the up axis (docs/method.md, "Up axis"): the shares of the surface normals within 20 deg of
-  z and of x or y (``directions.up_axis_shares``, as ``up_axis_warning`` reads them); a
-  warning is given when the z share is under 0.6 of the larger other one.
+  z and of x or y (``directions.up_axis_shares``), and the shares in the largest plane facing
+  z and x or y (``directions.largest_planes``), as ``up_axis_warning`` reads them; a warning
+  is given when the z share is under 0.6 of the larger other one, or the largest plane facing
+  z under 0.8 of the largest facing x or y.
 
 Each case of the suite is measured as scanned, after each perturbation of
 ``bench/robustness.py`` whose name holds a ``--perturb`` text (``all``: every one), and scanned
-by each setup of ``bench/scanners.py`` named. Prints a Markdown table, one row per cloud;
-``--summary`` prints only the ranges per condition. Default parameters (``--param`` as in the
-other scripts).
+by each setup of ``bench/scanners.py`` named (upright and on its side). Prints a Markdown
+table, one row per cloud; ``--summary`` prints only the ranges per condition. Default
+parameters (``--param`` as in the other scripts).
 """
 
 from __future__ import annotations
@@ -35,8 +37,12 @@ from room_segmentation.core import directions, free_space, interior, voxel_grid
 from room_segmentation.core.pipeline import _occupancy
 
 
-def gate_shares(points: np.ndarray, params) -> tuple[float, float, float]:
-    """(lifted share, z share, larger of the x and y shares) of one cloud."""
+def gate_shares(points: np.ndarray, params) -> tuple[float, float, float, float, float]:
+    """The lifted share and the up-axis shares of one cloud.
+
+    Returns (lifted share, z share, larger of the x and y shares, share in the largest plane
+    facing z, larger of those facing x and y).
+    """
     s = params.voxel_size
     pts, _ = voxel_grid.finite_points(points)
     pts = pts[voxel_grid.main_body(pts, params.outlier_gap, params.outlier_min_fraction)]
@@ -48,10 +54,13 @@ def gate_shares(points: np.ndarray, params) -> tuple[float, float, float]:
     found = interior._missing_floor(busy, max(1, int(round(params.missing_floor_min_height / s))),
                                     max(1, int(round(params.missing_floor_reach / s))))
     lifted = float('nan') if found is None else float(found[2])
-    normals = directions.estimate_normals(pts, params.normal_radius, params.normal_max_nn,
-                                          params.direction_max_samples)
+    normals, positions = directions.estimate_normals(
+        pts, params.normal_radius, params.normal_max_nn, params.direction_max_samples,
+        with_positions=True)
     share = directions.up_axis_shares(normals)
-    return lifted, float(share[2]), float(share[:2].max())
+    planes = directions.largest_planes(normals, positions)
+    return (lifted, float(share[2]), float(share[:2].max()), float(planes[2]),
+            float(planes[:2].max()))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -70,36 +79,44 @@ def main(argv: list[str] | None = None) -> int:
     for key in setups:
         if key not in SETUPS:
             ap.error(f'unknown setup {key!r}; choose from {", ".join(SETUPS)}')
-    rows: list[tuple[str, str, tuple[float, float, float]]] = []
+    rows: list[tuple[str, str, tuple[float, ...]]] = []
     for case in cases:
         points = case.load().points.astype(np.float64)
         clouds = [('as scanned', lambda p=points: p)]
         clouds += [(n, lambda n=n, p=points: PERTURBATIONS[n](p, np.random.default_rng(0))[0])
                    for n in names]
         scan = _synthetic_scan if args.suite == 'synthetic' else _map_scan
-        clouds += [(SETUPS[key][0],
-                    lambda key=key, scan=scan, load=case.load:
-                    scan(load, SETUPS[key][1])[0].astype(np.float64)) for key in setups]
+        for key in setups:
+            def scanned(key=key, scan=scan, load=case.load):
+                return scan(load, SETUPS[key][1])[0].astype(np.float64)
+            clouds += [(SETUPS[key][0], scanned),
+                       (f'{SETUPS[key][0]}, on its side', lambda f=scanned: f()[:, [0, 2, 1]])]
         for label, make in clouds:
             shares = gate_shares(make(), params)
             rows.append((case.name, label, shares))
             if not args.summary:
                 if len(rows) == 1:
-                    print('| case | cloud | lifted share | normals along z | along x or y |')
-                    print('|---|---|---|---|---|')
+                    print('| case | cloud | lifted share | normals along z | along x or y '
+                          '| largest plane facing z | facing x or y |')
+                    print('|---|---|---|---|---|---|---|')
                 print(f'| {case.name} | {label} | {shares[0]:.3f} | {shares[1]:.3f} '
-                      f'| {shares[2]:.3f} |', flush=True)
+                      f'| {shares[2]:.3f} | {shares[3]:.3f} | {shares[4]:.3f} |', flush=True)
     if args.summary:
-        print('| cloud | clouds | lifted share | normals along z | along x or y | z / (x or y) |')
-        print('|---|---|---|---|---|---|')
+        print('| cloud | clouds | lifted share | normals along z | along x or y | z / (x or y) '
+              '| largest plane z / (x or y) | warned |')
+        print('|---|---|---|---|---|---|---|---|')
         for label in dict.fromkeys(r[1] for r in rows):
             got = np.array([r[2] for r in rows if r[1] == label])
             ratio = got[:, 1] / np.maximum(got[:, 2], 1e-9)
+            plane = got[:, 3] / np.maximum(got[:, 4], 1e-9)
+            warned = int(((ratio < directions.UP_MIN_RATIO)
+                          | (plane < directions.PLANE_MIN_RATIO)).sum())
             lifted = f'{np.nanmin(got[:, 0]):.3f}-{np.nanmax(got[:, 0]):.3f}'
             print(f'| {label} | {len(got)} | {lifted} '
                   f'| {got[:, 1].min():.2f}-{got[:, 1].max():.2f} '
                   f'| {got[:, 2].min():.2f}-{got[:, 2].max():.2f} '
-                  f'| {ratio.min():.2f}-{ratio.max():.2f} |')
+                  f'| {ratio.min():.2f}-{ratio.max():.2f} '
+                  f'| {plane.min():.2f}-{plane.max():.2f} | {warned} of {len(got)} |')
     return 0
 
 

@@ -146,14 +146,17 @@ def test_y_up_input_gives_the_same_labels_per_input_point(building, tmp_path):
 
 
 @pytest.mark.slow
-def test_a_y_up_cloud_read_as_z_up_gets_a_warning(tmp_path, capsys):
+def test_a_y_up_cloud_read_as_z_up_gets_a_warning(building, tmp_path, capsys):
     # a ray-cast scan of two rooms (34 % as many normals along z as along y when read
-    # sideways, 2.7 times as many upright), written y-up
+    # sideways, 2.7 times as many upright), written y-up; and the evenly sampled two rooms
+    # (0.83: told by their largest plane, 0.65 of the largest facing y when sideways)
     points = simulate(two_room_layout(), seed=0, n_points=150_000).points
     np.save(tmp_path / 'y_up.npy', np.column_stack([points[:, 0], points[:, 2], -points[:, 1]]))
     np.save(tmp_path / 'z_up.npy', points)
+    even = building[1]
+    np.save(tmp_path / 'even_y_up.npy', np.column_stack([even[:, 0], even[:, 2], -even[:, 1]]))
     for name, extra, warned in (('y_up', [], True), ('y_up', ['--up', 'y'], False),
-                                ('z_up', [], False)):
+                                ('z_up', [], False), ('even_y_up', [], True)):
         code = cli.main(['segment', str(tmp_path / f'{name}.npy'), *extra, '--quiet',
                          '--report', str(tmp_path / 'report.json')])
         assert code == 0
@@ -162,7 +165,7 @@ def test_a_y_up_cloud_read_as_z_up_gets_a_warning(tmp_path, capsys):
                  if line.startswith('room-segmentation: warning: ')]
         assert bool(lines) == warned == bool(report['warnings']), (name, extra)
         if warned:     # shown with --quiet too; names the shares and the fix
-            assert all('few surfaces face up' in w and '--up y' in w for w in lines)
+            assert all('the cloud may lie on its side' in w and '--up y' in w for w in lines)
             assert [w.split('warning: ', 1)[1] for w in lines] == report['warnings']
 
 

@@ -10,6 +10,8 @@ from room_segmentation.core.directions import (
     check_up_axis,
     dominant_directions,
     estimate_dominant_directions,
+    estimate_normals,
+    largest_planes,
     refine_axes,
     snap_yaw,
     spherical_axis_kmeans,
@@ -216,7 +218,7 @@ def test_up_axis_warning(shares, fragment):
     if fragment is None:
         assert message is None
     else:
-        assert message.startswith('few surfaces face up') and fragment in message
+        assert message.startswith('the cloud may lie on its side') and fragment in message
     assert up_axis_warning(np.zeros((0, 3))) is None
 
 
@@ -230,6 +232,58 @@ def test_check_up_axis_on_a_room_and_on_its_side():
     params = SegmentationParams()
     assert check_up_axis(room, params) is None
     sideways = check_up_axis(room[:, [0, 2, 1]], params)
-    assert sideways is not None and sideways.startswith('few surfaces face up')
+    assert sideways is not None and sideways.startswith('the cloud may lie on its side')
     assert "up_axis 'y'" in sideways
     assert check_up_axis(np.zeros((0, 3)), params) is None
+
+
+def test_largest_planes_by_hand():
+    rng = np.random.default_rng(5)
+
+    def at(n, normal, axis, offset):
+        pos = rng.uniform(0.0, 8.0, (n, 3))
+        pos[:, axis] = offset
+        return np.tile(normal, (n, 1)), pos
+
+    parts = [at(50, (0, 0, 1), 2, 0.0), at(30, (0, 0, -1), 2, 2.5),   # floor, ceiling
+             at(40, (1, 0, 0), 0, 0.05), at(20, (-1, 0, 0), 0, 3.0),  # two walls facing x
+             at(10, (0, 1, 0), 1, 1.0)]                               # one facing y
+    normals = np.concatenate([n for n, _ in parts]).astype(float)
+    positions = np.concatenate([p for _, p in parts])
+    np.testing.assert_allclose(largest_planes(normals, positions), [40 / 150, 10 / 150, 50 / 150])
+    # a floor tilted by 5 deg over 20 m spans 1.7 m of z, but it is one plane along its normal
+    t = np.radians(5.0)
+    n = np.array([0.0, -np.sin(t), np.cos(t)])
+    uv = rng.uniform(0.0, 20.0, (100, 2))
+    tilted = uv[:, :1] * [1.0, 0.0, 0.0] + uv[:, 1:] * [0.0, np.cos(t), np.sin(t)]
+    assert largest_planes(np.tile(n, (100, 1)), tilted)[2] == 1.0
+    assert largest_planes(np.tile(n, (100, 1)), tilted[:, [0, 1, 1]])[2] < 0.2   # along z only
+
+
+def box_building(rng, size=(10.0, 4.0, 2.6), density=150.0):
+    """Floor, ceiling and four outer walls of a box, sampled evenly, 5 mm noise."""
+    w, d, h = size
+
+    def sample(area, corner, du, dv):
+        u = rng.random((int(area * density), 2))
+        return np.asarray(corner) + u[:, :1] * np.asarray(du) + u[:, 1:] * np.asarray(dv)
+
+    parts = [sample(w * d, (0, 0, z), (w, 0, 0), (0, d, 0)) for z in (0.0, h)]
+    parts += [sample(w * h, (0, y, 0), (w, 0, 0), (0, 0, h)) for y in (0.0, d)]
+    parts += [sample(d * h, (x, 0, 0), (0, d, 0), (0, 0, h)) for x in (0.0, w)]
+    points = np.concatenate(parts)
+    return points + rng.normal(0.0, 0.005, points.shape)
+
+
+def test_small_building_on_its_side_is_told_by_its_largest_plane():
+    # 10 x 4 x 2.6 m: upright, floor and ceiling (40 m2 each) beat the long walls (26 m2); on
+    # its side, only the plane cue warns (the share of normals along z stays above 0.6 of y's)
+    points = box_building(np.random.default_rng(7))
+    params = SegmentationParams()
+    assert check_up_axis(points, params) is None
+    sideways = np.column_stack([points[:, 0], points[:, 2], -points[:, 1]])
+    message = check_up_axis(sideways, params)
+    assert message is not None and 'largest plane facing z' in message and '--up y' in message
+    normals = estimate_normals(sideways, params.normal_radius, params.normal_max_nn,
+                               params.direction_max_samples)
+    assert up_axis_warning(normals) is None      # the share cue alone is silent

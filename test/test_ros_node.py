@@ -546,7 +546,8 @@ def test_a_cloud_on_its_side_gets_the_up_axis_fix(session, building):
     y_up = np.column_stack([points[:, 0], points[:, 2], -points[:, 1]])
 
     def warnings() -> list[str]:
-        return [line for line in log.read_text().splitlines() if 'few surfaces face up' in line]
+        return [line for line in log.read_text().splitlines()
+                if 'the cloud may lie on its side' in line]
 
     # the building on its side: its end walls look like floors, so it is cut into two
     # "storeys"; each is segmented and its warning logged
@@ -573,7 +574,8 @@ def test_a_cloud_on_its_side_gets_the_up_axis_fix(session, building):
         assert probe.set_parameter('storey', 5).successful
         assert probe.spin_until(lambda: log.read_text().count(mark) >= target, timeout=60.0)
         line = [ln for ln in log.read_text().splitlines() if mark in ln][-1]
-        assert 'storey=5' in line and 'few surfaces face up' in line and "up_axis 'y'" in line
+        assert 'storey=5' in line and "up_axis 'y'" in line
+        assert 'the cloud may lie on its side' in line
     finally:
         assert probe.set_parameter('storey', -1).successful
         assert probe.set_parameter('up_axis', 'z').successful

@@ -17,7 +17,8 @@ import numpy as np
 
 
 def estimate_normals(points: np.ndarray, radius: float, max_nn: int,
-                     max_samples: int) -> np.ndarray:
+                     max_samples: int, with_positions: bool = False
+                     ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """Unit surface normals of a subsample of ``points``.
 
     The subsample is chosen by position, not by index: the cloud is cut into cells of
@@ -36,11 +37,15 @@ def estimate_normals(points: np.ndarray, radius: float, max_nn: int,
         Most neighbours per fit.
     max_samples : int
         Normals returned at most.
+    with_positions : bool
+        Also return where each normal lies.
 
     Returns
     -------
-    (M, 3) float64 ndarray
+    normals : (M, 3) float64 ndarray
         Unit normals (sign arbitrary), M <= max_samples.
+    positions : (M, 3) float64 ndarray [m]
+        Only with ``with_positions``: the mean point of each normal's cell.
     """
     import open3d as o3d
 
@@ -54,17 +59,18 @@ def estimate_normals(points: np.ndarray, radius: float, max_nn: int,
             for i in range(0, len(points), _CHUNK)])
         points = points[keep]
     if len(points) == 0:
-        return np.zeros((0, 3))
+        return (np.zeros((0, 3)), np.zeros((0, 3))) if with_positions else np.zeros((0, 3))
     centres, cells = _cell_centres(points, cell)
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(centres))
     cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=radius, max_nn=max_nn))
     normals = np.asarray(cloud.normals)
     norms = np.linalg.norm(normals, axis=1)
     ok = np.isfinite(normals).all(axis=1) & (norms > 0.5)
-    normals, cells = normals[ok] / norms[ok, None], cells[ok]
+    normals, cells, centres = normals[ok] / norms[ok, None], cells[ok], centres[ok]
     if len(normals) > max_samples:
-        normals = normals[np.sort(np.argsort(_cell_hash(cells), kind='stable')[:max_samples])]
-    return normals
+        keep = np.sort(np.argsort(_cell_hash(cells), kind='stable')[:max_samples])
+        normals, centres = normals[keep], centres[keep]
+    return (normals, centres) if with_positions else normals
 
 
 def _cell_centres(points: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
@@ -279,6 +285,11 @@ UP_CONE_DEG = 20.0
 UP_MIN_RATIO = 0.6
 """A cloud is taken for one whose up axis is not z when fewer normals face along z than this
 share of those facing along x or y (docs/method.md, "Up axis")."""
+PLANE_BAND = 0.25
+"""Thickness [m] of the band of offsets that counts as one plane (:func:`largest_planes`)."""
+PLANE_MIN_RATIO = 0.8
+"""... or when the largest plane facing z is smaller than this share of the largest facing x
+or y (docs/method.md, "Up axis")."""
 
 
 def up_axis_shares(normals: np.ndarray) -> np.ndarray:
@@ -297,21 +308,71 @@ def up_axis_shares(normals: np.ndarray) -> np.ndarray:
     return (np.abs(np.asarray(normals)) >= cos_cone).mean(axis=0)
 
 
-def up_axis_warning(normals: np.ndarray) -> str | None:
-    """A one-line warning when few surfaces face up, as when a y-up cloud is read as z-up.
+def largest_planes(normals: np.ndarray, positions: np.ndarray,
+                   band: float = PLANE_BAND) -> np.ndarray:
+    """Share of the normals in the largest plane facing along x, y and z.
 
-    Floors and ceilings hold the largest share of an indoor scan's surface. Over the
-    benchmark's scans, their perturbations and other scanners (bench/gates.py), the normals
-    within 20 deg of z outnumber those along x or y 1.22 times or more, 0.77 times or more with
-    the floor left out (the ceiling remains); a y-up cloud read as z-up has its floor facing
-    along y, and the ratio falls to 0.05-0.57. So when it is under ``UP_MIN_RATIO`` (0.6), the
-    cloud is on its side, or is walls alone (no floor, no ceiling, 0.01-1.13); neither segments
-    well, and the warning names the shares and the fix.
+    The normals within ``UP_CONE_DEG`` of an axis are binned by offset in bins of half of
+    ``band``; the largest plane is the fullest pair of neighbouring bins. The offset is read
+    along the axis and along the mean of those normals (so a floor tilted by a few degrees
+    stays one plane), and the larger count is kept. The normals sample the surface evenly
+    (:func:`estimate_normals`), so the shares are shares of area: on an upright indoor scan
+    the floor (or the ceiling) of the whole storey is its largest plane, larger than the
+    longest wall wherever the building is deeper than it is high.
+
+    Parameters
+    ----------
+    normals : (M, 3) float ndarray
+        Unit normals (sign arbitrary), M >= 1.
+    positions : (M, 3) float ndarray [m]
+        Where each normal lies.
+    band : float [m]
+
+    Returns
+    -------
+    (3,) float ndarray
+        For x, y and z: the normals in that axis's largest plane over M.
+    """
+    normals, positions = np.asarray(normals), np.asarray(positions)
+    cos_cone = np.cos(np.radians(UP_CONE_DEG))
+    out = np.zeros(3)
+    for a in range(3):
+        facing = np.abs(normals[:, a]) >= cos_cone
+        if not facing.any():
+            continue
+        oriented = normals[facing] * np.sign(normals[facing, a])[:, None]
+        mean = oriented.mean(axis=0)
+        for offsets in (positions[facing, a], positions[facing] @ (mean / np.linalg.norm(mean))):
+            counts = np.bincount(np.floor((offsets - offsets.min()) / (band / 2)).astype(np.int64))
+            pairs = counts[:-1] + counts[1:] if len(counts) > 1 else counts
+            out[a] = max(out[a], pairs.max() / len(normals))
+    return out
+
+
+def up_axis_warning(normals: np.ndarray, positions: np.ndarray | None = None) -> str | None:
+    """A one-line warning when the cloud may lie on its side, as a y-up cloud read as z-up.
+
+    Two cues, each measured over the benchmark's scans, their perturbations and other
+    scanners (bench/gates.py; docs/method.md, "Up axis"):
+
+    * how many surfaces face up (:func:`up_axis_shares`): floors and ceilings hold the largest
+      share of an indoor scan's surface; the normals within 20 deg of z outnumber those along
+      x or y 1.22 times or more upright (0.64 with the floor left out), 0.05-0.75 on its side.
+      Under ``UP_MIN_RATIO`` (0.6) it warns; walls alone (no floor, no ceiling) mostly do too.
+    * how large the largest plane facing up is (:func:`largest_planes`, with ``positions``):
+      the floor or the ceiling of a whole storey is larger than its longest wall wherever the
+      building is deeper than it is high; upright at least 1.50 times the largest plane facing
+      x or y (0.94 with the floor left out), on its side at most 0.29 (0.65 for two evenly
+      sampled 5 x 4 m rooms). Under ``PLANE_MIN_RATIO`` (0.8) it warns; this one also tells
+      small rooms and robots' scans on their side, whose shares stay above 0.6.
 
     Parameters
     ----------
     normals : (M, 3) float ndarray
         Unit normals (sign arbitrary), as from :func:`estimate_normals`.
+    positions : (M, 3) float ndarray [m], optional
+        Where each normal lies (``estimate_normals(..., with_positions=True)``); without it
+        only the first cue is used.
 
     Returns
     -------
@@ -321,13 +382,22 @@ def up_axis_warning(normals: np.ndarray) -> str | None:
         return None
     share = up_axis_shares(normals)
     side = int(np.argmax(share[:2]))
-    if share[2] >= UP_MIN_RATIO * share[side]:
+    few = share[2] < UP_MIN_RATIO * share[side]
+    planes = None if positions is None else largest_planes(normals, positions)
+    small = planes is not None and planes[2] < PLANE_MIN_RATIO * planes[:2].max()
+    if not (few or small):
         return None
+    if small and not few:
+        side = int(np.argmax(planes[:2]))
     axis = 'xy'[side]
     fix = "pass --up y (node: up_axis 'y')" if axis == 'y' else 'rotate it z-up'
-    return (f'few surfaces face up: {100 * share[2]:.0f} % of the normals lie within '
-            f'{UP_CONE_DEG:.0f} deg of z, {100 * share[side]:.0f} % of {axis}; if the cloud is '
-            f'{axis}-up, {fix} (a cloud of walls with no floor or ceiling looks the same)')
+    plane = ('' if planes is None else
+             f'; its largest plane facing z holds {100 * planes[2]:.0f} % of them, facing '
+             f'{axis} {100 * planes[side]:.0f} %')
+    return (f'the cloud may lie on its side: {100 * share[2]:.0f} % of the normals lie within '
+            f'{UP_CONE_DEG:.0f} deg of z, {100 * share[side]:.0f} % of {axis}{plane}; if the '
+            f'cloud is {axis}-up, {fix} (a cloud of walls with no floor or ceiling looks the '
+            'same)')
 
 
 def check_up_axis(points: np.ndarray, params) -> str | None:
@@ -350,8 +420,8 @@ def check_up_axis(points: np.ndarray, params) -> str | None:
     """
     if len(points) == 0:
         return None
-    return up_axis_warning(estimate_normals(points, params.normal_radius, params.normal_max_nn,
-                                            params.direction_max_samples))
+    return up_axis_warning(*estimate_normals(points, params.normal_radius, params.normal_max_nn,
+                                             params.direction_max_samples, with_positions=True))
 
 
 def estimate_dominant_directions(points: np.ndarray, params, rng: np.random.Generator,
@@ -371,10 +441,10 @@ def estimate_dominant_directions(points: np.ndarray, params, rng: np.random.Gene
     (2, 3) float64 ndarray
         Horizontal unit vectors dom1 and dom2, their yaws multiples of ``YAW_STEP_DEG``.
     """
-    normals = estimate_normals(points, params.normal_radius, params.normal_max_nn,
-                               params.direction_max_samples)
+    normals, positions = estimate_normals(points, params.normal_radius, params.normal_max_nn,
+                                          params.direction_max_samples, with_positions=True)
     if warn is not None:
-        message = up_axis_warning(normals)
+        message = up_axis_warning(normals, positions)
         if message is not None:
             warn(message)
     if len(normals) < params.direction_clusters:
