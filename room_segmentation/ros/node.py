@@ -226,6 +226,7 @@ class RoomSegmentationNode(Node):
     def _segment_and_publish(self, msg: Any) -> None:
         params, up_axis = self._params, str(self._node_values['up_axis'])
         started = time.monotonic()
+        points_z_up = np.zeros((0, 3))
         try:
             points = cloud_to_xyz(msg)
             if len(points) == 0:
