@@ -33,8 +33,8 @@ import numpy as np
 from robustness import PERTURBATIONS
 from scanners import SETUPS, _map_scan, _synthetic_scan
 
-from room_segmentation.core import directions, free_space, interior, voxel_grid
-from room_segmentation.core.pipeline import _occupancy
+from room_segmentation.core import directions, interior, voxel_grid
+from room_segmentation.core.pipeline import _occupancy, busy_voxels
 
 
 def gate_shares(points: np.ndarray, params) -> tuple[float, float, float, float, float]:
@@ -48,9 +48,7 @@ def gate_shares(points: np.ndarray, params) -> tuple[float, float, float, float,
     pts = pts[voxel_grid.main_body(pts, params.outlier_gap, params.outlier_min_fraction)]
     grid = voxel_grid.make_grid(pts, s, params.max_voxels, params.grid_phase)
     occupied = _occupancy(grid, pts, voxel_grid.voxel_indices(grid, pts), params, None)
-    busy = free_space.vertical_morphology(occupied, params.morphology_max_run)
-    busy, _ = free_space.extend_open_wall_tops(
-        busy, max(1, int(round(params.open_wall_min_height / s))), params.open_wall_min_share)
+    busy = busy_voxels(occupied, params)   # the whole cloud: no storey is cut out
     found = interior._missing_floor(busy, max(1, int(round(params.missing_floor_min_height / s))),
                                     max(1, int(round(params.missing_floor_reach / s))))
     lifted = float('nan') if found is None else float(found[2])

@@ -106,42 +106,10 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
     s = params.voxel_size
 
     with prof.stage('voxelization'):
-        pts, keep = voxel_grid.finite_points(points)
-        if len(pts) == 0:
-            raise SegmentationError('the cloud has no finite points'
-                                    if len(keep) else 'the cloud is empty')
-        body = voxel_grid.main_body(pts, params.outlier_gap, params.outlier_min_fraction)
-        if not body.all():
-            keep[keep] = body
-            pts = pts[body]
-            if progress is not None:
-                progress(f'{int((~body).sum())} outlier points far from the main body are '
-                         f'left unlabelled')
-        if len(pts) < params.min_points:
-            raise SegmentationError(f'the cloud has {len(pts)} finite points; at least '
-                                    f'min_points={params.min_points} are needed')
-        grid = voxel_grid.make_grid(pts, s, params.max_voxels, params.grid_phase)
-        if min(grid.shape) < 3:
-            raise SegmentationError('the cloud is flat: it spans fewer than 3 voxels along '
-                                    'some axis, so no room volume can be enclosed')
-        point_voxel = voxel_grid.voxel_indices(grid, pts)
-        occupied = _occupancy(grid, pts, point_voxel, params, progress)
-        found = storeys.find_storeys(pts, occupied, float(grid.origin[2]), s,
-                                     params.storey_min_height, params.storey_min_share)
-        if found.count > 1 or params.storey > 0:
-            pts, keep, grid, point_voxel, occupied = _one_storey(pts, keep, found, params)
-            if progress is not None:
-                progress(f'storey {params.storey} of {found.count}: {len(pts)} points')
+        pts, keep, grid, point_voxel, occupied = voxelize(points, params, progress)
 
     with prof.stage('vertical_morphology'):
-        busy = free_space.vertical_morphology(occupied, params.morphology_max_run)
-        if params.open_wall_min_height > 0:
-            busy, carried = free_space.extend_open_wall_tops(
-                busy, max(1, int(round(params.open_wall_min_height / s))),
-                params.open_wall_min_share)
-            if carried and progress is not None:
-                progress(f'{carried} wall stacks have open tops (a narrow-field scan): carried '
-                         f'up to the top of the grid')
+        busy = busy_voxels(occupied, params, progress)
 
     with prof.stage('dominant_directions'):
         warnings: list[str] = []
@@ -220,6 +188,90 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
                         rooms=rooms, dominant_directions=dom, interior_mask=interior_mask,
                         busy=busy, potential_field=pf3d, stages=prof.stages, params=params,
                         warnings=warnings)
+
+
+def voxelize(points: np.ndarray, params: SegmentationParams,
+             progress: Callable[[str], None] | None = None):
+    """The voxelization stage of §3.1: finite points, main body, grid, occupancy, storey.
+
+    Parameters
+    ----------
+    points : (N, 3) array_like [m]
+        The cloud, z up.
+    params : SegmentationParams
+    progress : callable, optional
+
+    Returns
+    -------
+    pts : (M, 3) float64 ndarray [m]
+        The points kept (finite, in the main body, on the storey asked for).
+    keep : (N,) bool ndarray
+        Which input points they are.
+    grid : VoxelGrid
+    point_voxel : (M, 3) int ndarray
+        Voxel index of each kept point.
+    occupied : (nx, ny, nz) bool ndarray
+        Voxels holding points (after the sparse-noise rule).
+
+    Raises
+    ------
+    SegmentationError
+        Empty, all-NaN, too small or flat input; a multi-storey cloud with ``storey`` -1
+        (:class:`MultiStoreyError`); a ``storey`` the cloud does not hold.
+    """
+    s = params.voxel_size
+    pts, keep = voxel_grid.finite_points(points)
+    if len(pts) == 0:
+        raise SegmentationError('the cloud has no finite points'
+                                if len(keep) else 'the cloud is empty')
+    body = voxel_grid.main_body(pts, params.outlier_gap, params.outlier_min_fraction)
+    if not body.all():
+        keep[keep] = body
+        pts = pts[body]
+        if progress is not None:
+            progress(f'{int((~body).sum())} outlier points far from the main body are '
+                     f'left unlabelled')
+    if len(pts) < params.min_points:
+        raise SegmentationError(f'the cloud has {len(pts)} finite points; at least '
+                                f'min_points={params.min_points} are needed')
+    grid = voxel_grid.make_grid(pts, s, params.max_voxels, params.grid_phase)
+    if min(grid.shape) < 3:
+        raise SegmentationError('the cloud is flat: it spans fewer than 3 voxels along '
+                                'some axis, so no room volume can be enclosed')
+    point_voxel = voxel_grid.voxel_indices(grid, pts)
+    occupied = _occupancy(grid, pts, point_voxel, params, progress)
+    found = storeys.find_storeys(pts, occupied, float(grid.origin[2]), s,
+                                 params.storey_min_height, params.storey_min_share)
+    if found.count > 1 or params.storey > 0:
+        pts, keep, grid, point_voxel, occupied = _one_storey(pts, keep, found, params)
+        if progress is not None:
+            progress(f'storey {params.storey} of {found.count}: {len(pts)} points')
+    return pts, keep, grid, point_voxel, occupied
+
+
+def busy_voxels(occupied: np.ndarray, params: SegmentationParams,
+                progress: Callable[[str], None] | None = None) -> np.ndarray:
+    """The busy voxels of §3.1: vertical morphology, then the open wall tops carried up.
+
+    Parameters
+    ----------
+    occupied : (nx, ny, nz) bool ndarray
+    params : SegmentationParams
+    progress : callable, optional
+
+    Returns
+    -------
+    (nx, ny, nz) bool ndarray
+    """
+    busy = free_space.vertical_morphology(occupied, params.morphology_max_run)
+    if params.open_wall_min_height > 0:
+        busy, carried = free_space.extend_open_wall_tops(
+            busy, max(1, int(round(params.open_wall_min_height / params.voxel_size))),
+            params.open_wall_min_share)
+        if carried and progress is not None:
+            progress(f'{carried} wall stacks have open tops (a narrow-field scan): carried '
+                     f'up to the top of the grid')
+    return busy
 
 
 def segment_storeys(points: np.ndarray, params: SegmentationParams | None = None,
