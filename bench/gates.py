@@ -15,7 +15,7 @@ share measured on the cloud:
   z and of x or y (``directions.up_axis_shares``), and the shares in the largest plane facing
   z and x or y (``directions.largest_planes``), as ``up_axis_warning`` reads them; a warning
   is given when the z share is under 0.6 of the larger other one, or the largest plane facing
-  z under 0.8 of the largest facing x or y.
+  z under 0.8 of the largest facing x or y, or the z share under 0.12.
 
 Each case of the suite is measured as scanned, after each perturbation of
 ``bench/robustness.py`` whose name holds a ``--perturb`` text (``all``: every one), and scanned
@@ -108,7 +108,8 @@ def main(argv: list[str] | None = None) -> int:
             ratio = got[:, 1] / np.maximum(got[:, 2], 1e-9)
             plane = got[:, 3] / np.maximum(got[:, 4], 1e-9)
             warned = int(((ratio < directions.UP_MIN_RATIO)
-                          | (plane < directions.PLANE_MIN_RATIO)).sum())
+                          | (plane < directions.PLANE_MIN_RATIO)
+                          | (got[:, 1] < directions.UP_MIN_SHARE)).sum())
             lifted = f'{np.nanmin(got[:, 0]):.3f}-{np.nanmax(got[:, 0]):.3f}'
             print(f'| {label} | {len(got)} | {lifted} '
                   f'| {got[:, 1].min():.2f}-{got[:, 1].max():.2f} '

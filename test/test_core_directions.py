@@ -212,13 +212,16 @@ def _normals(shares, n=1000, seed=0):
     ((0.2, 0.5, 0.2), '--up y'),                  # a y-up cloud read as z-up
     ((0.5, 0.2, 0.2), 'rotate it z-up'),          # lying on its side along x
     ((0.4, 0.4, 0.03), '3 % of the normals'),     # walls alone
+    ((0.05, 0.05, 0.08), 'no floor and no ceiling'),  # walls alone, facing neither x nor y
+    ((0.05, 0.05, 0.2), None),                    # few walls facing x or y, a ceiling
 ])
 def test_up_axis_warning(shares, fragment):
     message = up_axis_warning(_normals(shares))
     if fragment is None:
         assert message is None
     else:
-        assert message.startswith('the cloud may lie on its side') and fragment in message
+        assert message.startswith(('the cloud may lie on its side', 'few surfaces face up'))
+        assert fragment in message
     assert up_axis_warning(np.zeros((0, 3))) is None
 
 
@@ -287,3 +290,20 @@ def test_small_building_on_its_side_is_told_by_its_largest_plane():
     normals = estimate_normals(sideways, params.normal_radius, params.normal_max_nn,
                                params.direction_max_samples)
     assert up_axis_warning(normals) is None      # the share cue alone is silent
+
+
+def test_walls_alone_facing_neither_x_nor_y_are_warned():
+    # the box's walls only (floor and ceiling left out) and a 2 x 1 m table top, turned 45 deg
+    # about z: both ratios stay high (hardly a normal within 20 deg of x or y; the table is
+    # the largest plane), but only about 3 % of the normals face up
+    rng = np.random.default_rng(8)
+    points = box_building(rng)
+    table = np.column_stack([rng.uniform(3.0, 5.0, 300), rng.uniform(1.0, 2.0, 300),
+                             np.full(300, 0.75)])
+    walls = np.concatenate([points[(points[:, 2] > 0.1) & (points[:, 2] < 2.5)], table])
+    c, s = np.cos(np.radians(45.0)), np.sin(np.radians(45.0))
+    turned = walls @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]).T
+    message = check_up_axis(turned, SegmentationParams())
+    assert message is not None and message.startswith('few surfaces face up')
+    assert 'no floor and no ceiling' in message
+    assert check_up_axis(points, SegmentationParams()) is None

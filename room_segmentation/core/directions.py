@@ -285,6 +285,9 @@ UP_CONE_DEG = 20.0
 UP_MIN_RATIO = 0.6
 """A cloud is taken for one whose up axis is not z when fewer normals face along z than this
 share of those facing along x or y (docs/method.md, "Up axis")."""
+UP_MIN_SHARE = 0.12
+"""... or when fewer than this share of all normals face along z at all: a cloud of walls
+alone, whose walls need not face x or y (docs/method.md, "Up axis")."""
 PLANE_BAND = 0.25
 """Thickness [m] of the band of offsets that counts as one plane (:func:`largest_planes`)."""
 PLANE_MIN_RATIO = 0.8
@@ -350,10 +353,11 @@ def largest_planes(normals: np.ndarray, positions: np.ndarray,
 
 
 def up_axis_warning(normals: np.ndarray, positions: np.ndarray | None = None) -> str | None:
-    """A one-line warning when the cloud may lie on its side, as a y-up cloud read as z-up.
+    """A one-line warning when the cloud may lie on its side, or has nothing facing up.
 
-    Two cues, each measured over the benchmark's scans, their perturbations and other
-    scanners (bench/gates.py; docs/method.md, "Up axis"):
+    A y-up cloud read as z-up lies on its side; walls alone have nothing facing up. Three
+    cues, each measured over the benchmark's scans, their perturbations and other scanners
+    (bench/gates.py; docs/method.md, "Up axis"):
 
     * how many surfaces face up (:func:`up_axis_shares`): floors and ceilings hold the largest
       share of an indoor scan's surface; the normals within 20 deg of z outnumber those along
@@ -365,6 +369,9 @@ def up_axis_warning(normals: np.ndarray, positions: np.ndarray | None = None) ->
       x or y (0.94 with the floor left out), on its side at most 0.29 (0.65 for two evenly
       sampled 5 x 4 m rooms). Under ``PLANE_MIN_RATIO`` (0.8) it warns; this one also tells
       small rooms and robots' scans on their side, whose shares stay above 0.6.
+    * how many normals face up at all: under ``UP_MIN_SHARE`` (0.12) of them the cloud has
+      neither floor nor ceiling (walls alone: 0.01-0.08; upright with a floor or a ceiling at
+      least 0.17), which the two ratios miss when its walls face neither x nor y.
 
     Parameters
     ----------
@@ -372,7 +379,7 @@ def up_axis_warning(normals: np.ndarray, positions: np.ndarray | None = None) ->
         Unit normals (sign arbitrary), as from :func:`estimate_normals`.
     positions : (M, 3) float ndarray [m], optional
         Where each normal lies (``estimate_normals(..., with_positions=True)``); without it
-        only the first cue is used.
+        the plane cue is not used.
 
     Returns
     -------
@@ -386,7 +393,12 @@ def up_axis_warning(normals: np.ndarray, positions: np.ndarray | None = None) ->
     planes = None if positions is None else largest_planes(normals, positions)
     small = planes is not None and planes[2] < PLANE_MIN_RATIO * planes[:2].max()
     if not (few or small):
-        return None
+        if share[2] >= UP_MIN_SHARE:
+            return None
+        return (f'few surfaces face up: {100 * share[2]:.0f} % of the normals lie within '
+                f'{UP_CONE_DEG:.0f} deg of z (a floor or a ceiling gives at least '
+                f'{100 * UP_MIN_SHARE:.0f} %); a cloud of walls with no floor and no ceiling is '
+                "not segmented well; if the cloud is y-up, pass --up y (node: up_axis 'y')")
     if small and not few:
         side = int(np.argmax(planes[:2]))
     axis = 'xy'[side]
