@@ -2,7 +2,7 @@
 """How far the input checks of the pipeline are from opening, on a suite's scans.
 
     .venv/bin/python bench/gates.py [--suite synthetic] [--maps a,b,...] [--data DIR]
-        [--perturb TEXT ...] [--setups robot05,robot08,...] [--summary]
+        [--perturb TEXT ...] [--setups robot05,robot08,...] [--points N] [--summary]
 
 Two checks of ``segment_rooms`` act only on clouds unlike the benchmark's scans, each behind a
 share measured on the cloud:
@@ -69,8 +69,11 @@ def main(argv: list[str] | None = None) -> int:
                     '(all: every one); repeatable')
     ap.add_argument('--setups', default='', help='comma-separated bench/scanners.py setups')
     ap.add_argument('--summary', action='store_true', help='print the ranges per condition only')
+    ap.add_argument('--points', type=int, default=None,
+                    help='points per synthetic scan (default: 300 000, as in the suite)')
     args = ap.parse_args(argv)
-    params, cases = chosen_cases(ap, args)
+    params, cases = chosen_cases(ap, args, **({} if args.points is None
+                                              else {'n_points': args.points}))
     names = [n for n in PERTURBATIONS
              if any(t == 'all' or t in n for t in args.perturb) and n != 'as scanned']
     setups = [k for k in args.setups.split(',') if k]
