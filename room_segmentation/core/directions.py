@@ -446,7 +446,7 @@ def estimate_dominant_directions(points: np.ndarray, params, rng: np.random.Gene
     params : SegmentationParams
     rng : numpy.random.Generator
     warn : callable, optional
-        Called with :func:`up_axis_warning`'s line when few surfaces face up.
+        Called with :func:`up_axis_warning`'s line when it gives one.
 
     Returns
     -------

@@ -147,8 +147,8 @@ class Segmentation:
     params : SegmentationParams
         Parameters used.
     warnings : list of str
-        One line each about the input that the result may suffer from (few surfaces facing
-        up: :func:`.directions.up_axis_warning`).
+        One line each about the input that the result may suffer from (a cloud that may lie
+        on its side, or has nothing facing up: :func:`.directions.up_axis_warning`).
     """
 
     labels: np.ndarray

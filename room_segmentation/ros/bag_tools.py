@@ -178,14 +178,14 @@ def segmentation_messages(types: MsgTypes, msg: Any, params: SegmentationParams,
     if len(points) == 0:
         raise CloudFormatError('cloud has no finite point')
     building = segment_storeys(to_z_up(points, up_axis), params)
-    seg = building.nearest_result(map_storey)[1]
     header = _header(types, msg.header)
     labels = building.labels
     rgb = conversions.point_colours(labels)
+    _, pf_map, room_map = conversions.storey_maps(types, header, building, map_storey, up_axis)
     return {
         '/rooms/cloud': labelled_cloud(types, header, points, labels, rgb),
-        '/rooms/pf_map': conversions.pf_map_grid(types, header, seg, up_axis),
-        '/rooms/room_map': conversions.room_map_grid(types, header, seg, up_axis),
+        '/rooms/pf_map': pf_map,
+        '/rooms/room_map': room_map,
     }, building
 
 

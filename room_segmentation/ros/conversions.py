@@ -98,6 +98,17 @@ def room_map_grid(types: Any, header: Any, seg: Segmentation, up_axis: str = 'z'
     return occupancy_grid(types, header, encoded_room_map(seg.room_map), seg, up_axis)
 
 
+def storey_maps(types: Any, header: Any, building: BuildingSegmentation, map_storey: int,
+                up_axis: str = 'z') -> tuple[int, Any, Any]:
+    """``(storey shown, rooms/pf_map, rooms/room_map)`` of storey ``map_storey``.
+
+    The 2D maps hold one storey: ``map_storey``, or the nearest one that was segmented
+    (:meth:`BuildingSegmentation.nearest_result`).
+    """
+    k, seg = building.nearest_result(map_storey)
+    return k, pf_map_grid(types, header, seg, up_axis), room_map_grid(types, header, seg, up_axis)
+
+
 def point_colours(room_ids: np.ndarray) -> np.ndarray:
     """The shared room palette for ``room_ids`` : (N,) int -> (N, 3) uint8 (grey for -1)."""
     from room_segmentation.render.palette import room_colours

@@ -22,7 +22,6 @@ from rclpy.node import Node
 
 from room_segmentation.core import (
     BuildingSegmentation,
-    Segmentation,
     SegmentationError,
     SegmentationParams,
     segment_storeys,
@@ -45,17 +44,13 @@ class _Result:
     building: BuildingSegmentation
     header: Any
     up_axis: str
-    map_storey: int
-    """The storey whose 2D maps are published (``building.nearest_result(map_storey)``)."""
-    room_map: Any
     rooms: dict
+    map_storey: int = 0
+    """The storey whose 2D maps are published (``map_storey`` or the nearest segmented one)."""
+    room_map: Any = None
     query_maps: dict = field(default_factory=dict)
     """storey -> (query_tolerance [m], that storey's ``room_map_within`` of it), made on first
     use by rooms/get_room_id."""
-
-    @property
-    def map_segmentation(self) -> Segmentation:
-        return self.building.nearest_result(self.map_storey)[1]
 
 
 class _LatestCloud:
@@ -254,7 +249,7 @@ class RoomSegmentationNode(Node):
         storeys = ''
         if len(building.storeys) > 1:
             storeys = (f' on {len(building.storeys)} storeys (rooms/pf_map and rooms/room_map:'
-                       f' storey {building.nearest_result(result.map_storey)[0]})')
+                       f' storey {result.map_storey})')
         self.get_logger().info(
             f'segmented {len(points)} points into {building.n_rooms} rooms{storeys} in'
             f' {time.monotonic() - started:.2f} s')
@@ -269,13 +264,11 @@ class RoomSegmentationNode(Node):
                 f' {conversions.ROOM_ID_OVERFLOW} in rooms/room_map; use rooms/cloud or'
                 ' rooms/get_room_id for exact ids')
         rooms = conversions.room_messages(self._room_cls, t.Point, building, up_axis)
-        map_storey = int(self._node_values['map_storey'])
-        result = _Result(building, header, up_axis, map_storey, None,
-                         {r.room_id: r for r in rooms})
+        result = _Result(building, header, up_axis, {r.room_id: r for r in rooms})
         labels = building.labels
         rgb = conversions.point_colours(labels)
         self._pub_cloud.publish(labelled_cloud(t, header, points, labels, rgb))
-        self._publish_maps(result, map_storey)
+        self._publish_maps(result, int(self._node_values['map_storey']))
         self._result = result
         self._pub_rooms.publish(self._room_array_cls(
             header=header, resolution=float(building.results[0][1].grid.voxel_size),
@@ -286,12 +279,9 @@ class RoomSegmentationNode(Node):
 
     def _publish_maps(self, result: _Result, map_storey: int) -> None:
         """Publish rooms/pf_map and rooms/room_map of storey ``map_storey`` (or the nearest)."""
-        result.map_storey = map_storey
-        seg = result.map_segmentation
-        result.room_map = conversions.room_map_grid(self._types, result.header, seg,
-                                                    result.up_axis)
-        self._pub_pf.publish(conversions.pf_map_grid(self._types, result.header, seg,
-                                                     result.up_axis))
+        result.map_storey, pf_map, result.room_map = conversions.storey_maps(
+            self._types, result.header, result.building, map_storey, result.up_axis)
+        self._pub_pf.publish(pf_map)
         self._pub_room_map.publish(result.room_map)
 
     # --- services -------------------------------------------------------------------------
