@@ -4,13 +4,17 @@
     .venv/bin/python bench/gates.py [--suite synthetic] [--maps a,b,...] [--data DIR]
         [--perturb TEXT ...] [--setups robot05,robot08,...] [--points N] [--summary]
 
-Two checks of ``segment_rooms`` act only on clouds unlike the benchmark's scans, each behind a
+Three checks of ``segment_rooms`` act only on clouds unlike the benchmark's scans, each behind a
 share measured on the cloud:
 
 * the missing floor (docs/method.md, "Missing floor"): the share of the non-empty stacks
   *lifted* 1 m or more above the foot of the nearest wall (``interior._missing_floor``, after
   the occupancy, the vertical morphology and the open wall tops, as in the pipeline); a floor
   is laid when it reaches ``missing_floor_min_share`` (0.5);
+* walls alone (docs/method.md, "Walls alone"): the share of the stacks the walls enclose that
+  are empty (``interior._floor_inside_walls``, the same busy voxels, dom1 of the cloud); a
+  floor is laid inside the walls when it reaches ``walls_only_min_share`` (0.5) and the z
+  share of the normals (below) is under 0.12;
 * the up axis (docs/method.md, "Up axis"): the shares of the surface normals within 20 deg of
   z and of x or y (``directions.up_axis_shares``), and the shares in the largest plane facing
   z and x or y (``directions.largest_planes``), as ``up_axis_warning`` reads them; a warning
@@ -37,11 +41,11 @@ from room_segmentation.core import directions, interior, voxel_grid
 from room_segmentation.core.pipeline import _occupancy, busy_voxels
 
 
-def gate_shares(points: np.ndarray, params) -> tuple[float, float, float, float, float]:
-    """The lifted share and the up-axis shares of one cloud.
+def gate_shares(points: np.ndarray, params) -> tuple[float, ...]:
+    """The lifted share, the up-axis shares and the empty share inside the walls of one cloud.
 
     Returns (lifted share, z share, larger of the x and y shares, share in the largest plane
-    facing z, larger of those facing x and y).
+    facing z, larger of those facing x and y, share of the enclosed stacks that are empty).
     """
     s = params.voxel_size
     pts, _ = voxel_grid.finite_points(points)
@@ -52,13 +56,19 @@ def gate_shares(points: np.ndarray, params) -> tuple[float, float, float, float,
     found = interior._missing_floor(busy, max(1, int(round(params.missing_floor_min_height / s))),
                                     max(1, int(round(params.missing_floor_reach / s))))
     lifted = float('nan') if found is None else float(found[2])
+    dom = directions.estimate_dominant_directions(pts, params,
+                                                  np.random.default_rng(params.random_seed))
+    inside = interior._floor_inside_walls(
+        busy, max(1, int(round(params.missing_floor_min_height / s))),
+        max(1, int(round(params.missing_floor_reach / s))), dom[0])
+    empty = float('nan') if inside is None else float(inside[2])
     normals, positions = directions.estimate_normals(
         pts, params.normal_radius, params.normal_max_nn, params.direction_max_samples,
         with_positions=True)
     share = directions.up_axis_shares(normals)
     planes = directions.largest_planes(normals, positions)
     return (lifted, float(share[2]), float(share[:2].max()), float(planes[2]),
-            float(planes[:2].max()))
+            float(planes[:2].max()), empty)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -98,14 +108,15 @@ def main(argv: list[str] | None = None) -> int:
             if not args.summary:
                 if len(rows) == 1:
                     print('| case | cloud | lifted share | normals along z | along x or y '
-                          '| largest plane facing z | facing x or y |')
-                    print('|---|---|---|---|---|---|---|')
+                          '| largest plane facing z | facing x or y | empty inside walls |')
+                    print('|---|---|---|---|---|---|---|---|')
                 print(f'| {case.name} | {label} | {shares[0]:.3f} | {shares[1]:.3f} '
-                      f'| {shares[2]:.3f} | {shares[3]:.3f} | {shares[4]:.3f} |', flush=True)
+                      f'| {shares[2]:.3f} | {shares[3]:.3f} | {shares[4]:.3f} '
+                      f'| {shares[5]:.3f} |', flush=True)
     if args.summary:
         print('| cloud | clouds | lifted share | normals along z | along x or y | z / (x or y) '
-              '| largest plane z / (x or y) | warned |')
-        print('|---|---|---|---|---|---|---|---|')
+              '| largest plane z / (x or y) | warned | empty inside walls | floor laid inside |')
+        print('|---|---|---|---|---|---|---|---|---|---|')
         for label in dict.fromkeys(r[1] for r in rows):
             got = np.array([r[2] for r in rows if r[1] == label])
             ratio = got[:, 1] / np.maximum(got[:, 2], 1e-9)
@@ -114,11 +125,15 @@ def main(argv: list[str] | None = None) -> int:
                           | (plane < directions.PLANE_MIN_RATIO)
                           | (got[:, 1] < directions.UP_MIN_SHARE)).sum())
             lifted = f'{np.nanmin(got[:, 0]):.3f}-{np.nanmax(got[:, 0]):.3f}'
+            inside = ((got[:, 1] < directions.UP_MIN_SHARE)
+                      & (np.nan_to_num(got[:, 5]) >= params.walls_only_min_share))
             print(f'| {label} | {len(got)} | {lifted} '
                   f'| {got[:, 1].min():.2f}-{got[:, 1].max():.2f} '
                   f'| {got[:, 2].min():.2f}-{got[:, 2].max():.2f} '
                   f'| {ratio.min():.2f}-{ratio.max():.2f} '
-                  f'| {plane.min():.2f}-{plane.max():.2f} | {warned} of {len(got)} |')
+                  f'| {plane.min():.2f}-{plane.max():.2f} | {warned} of {len(got)} '
+                  f'| {np.nanmin(got[:, 5]):.3f}-{np.nanmax(got[:, 5]):.3f} '
+                  f'| {int(inside.sum())} of {len(got)} |')
     return 0
 
 

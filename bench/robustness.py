@@ -12,8 +12,13 @@ away, the floor or the ceiling left out (a map whose ground was removed, a map c
 the cloud on its side (a y-up cloud read as z-up).
 The figures are those of the benchmark (docs/evaluation.md), computed on the original
 points, so a perturbation that moves points is judged where the points belong; added points are
-not scored. Default parameters unless ``--param`` changes one (e.g. ``noise_lone_share=0``, the
-run without the noise filter); ``--only`` keeps the perturbations whose name holds the text;
+not scored. The last column scores the room map as ``rooms/get_room_id`` answers it
+(``Segmentation.room_map_within(0.3)`` read at the ground-truth cells, as in the benchmark's
+per-stage table) for the clouds that stay in the scan's frame (points moved by less than 0.1
+m); a cloud of walls alone has points on its walls only, so its point labels cover little of
+the floor and this column says more of it. Default parameters unless ``--param`` changes one
+(e.g. ``noise_lone_share=0``, the run without the noise filter); ``--only`` keeps the
+perturbations whose name holds the text;
 ``--points`` scans the synthetic buildings with that many points instead of the suite's 300 000;
 ``--suite rose2`` or ``ipa`` perturbs the scans of the extruded maps instead.
 One run each (the quality figures are deterministic; no time is measured).
@@ -28,7 +33,7 @@ from _cases import add_case_arguments, chosen_cases
 import numpy as np
 
 from room_segmentation.core import SegmentationError, segment_rooms
-from room_segmentation.evaluation.metrics import evaluate_points
+from room_segmentation.evaluation.metrics import evaluate_points, floor_metrics, sample_cell_map
 
 Perturbation = Callable[[np.ndarray, np.random.Generator], tuple[np.ndarray, np.ndarray]]
 """(points, rng) -> (cloud, source): the perturbed cloud and, per row of it, the index of the
@@ -136,6 +141,16 @@ PERTURBATIONS: dict[str, Perturbation] = {
 }
 
 
+def _room_map_score(seg, scan, kept: np.ndarray, where: np.ndarray) -> str:
+    """'errors, IoU' of the room-id answers (0.3 m), or '-' for a cloud moved off the frame."""
+    if len(kept) == 0 or np.abs(kept - where).max() >= 0.1:
+        return '-'
+    answers = sample_cell_map(seg.room_map_within(0.3), seg.grid.origin[:2], seg.grid.voxel_size,
+                              scan.gt_raster.shape, scan.origin, scan.cell)
+    m = floor_metrics(scan.gt_raster, answers)
+    return f'{m.room_errors}, {m.iou_mean_gt:.1f}'
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     add_case_arguments(ap, 'synthetic', 'synthetic_00,synthetic_08')
@@ -145,8 +160,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     params, cases = chosen_cases(ap, args, n_points=args.points)
     print('| building | perturbation | points | rooms found / true | room errors | IoU mean gt '
-          '| ARI |')
-    print('|---|---|---|---|---|---|---|')
+          '| ARI | room-id answers: room errors, IoU |')
+    print('|---|---|---|---|---|---|---|---|')
     for case in cases:
         name = case.name
         scan = case.load()
@@ -159,13 +174,15 @@ def main(argv: list[str] | None = None) -> int:
             try:
                 seg = segment_rooms(cloud, params)
             except SegmentationError as err:
-                print(f'| {name} | {label} | {len(cloud)} | error: {err} | | | |')
+                print(f'| {name} | {label} | {len(cloud)} | error: {err} | | | | |')
                 continue
             rows = source >= 0                    # scored where the points belong
             m = evaluate_points(original[source[rows]], seg.labels[rows], scan.gt_raster,
                                 scan.origin, scan.cell, gt_labels=scan.gt_labels[source[rows]])
             print(f'| {name} | {label} | {len(cloud)} | {seg.n_rooms} / {m.n_gt_rooms} '
-                  f'| {m.room_errors} | {m.iou_mean_gt:.1f} | {m.ari:.3f} |', flush=True)
+                  f'| {m.room_errors} | {m.iou_mean_gt:.1f} | {m.ari:.3f} '
+                  f'| {_room_map_score(seg, scan, cloud[rows], original[source[rows]])} |',
+                  flush=True)
     return 0
 
 

@@ -46,6 +46,7 @@ room_segmentation_node:
     missing_floor_min_height: 1.0  # A stack whose lowest point lies at least this high [m] above the foot of the nearest wall has no floor under it; in a cloud whose floor was left out, such stacks get a floor at the walls' feet (not in the paper); 0 = off.
     missing_floor_min_share: 0.5  # The floor is laid only when at least this share of the non-empty stacks have none (a cloud without its floor: 62-84 %; a scan with its floor: at most 35 %, thinned to 1/20).
     missing_floor_reach: 3.0  # A wall's foot lies within missing_floor_min_height of the lowest point within this distance [m] (so a lintel or beam is not taken for a wall standing on the floor).
+    walls_only_min_share: 0.5  # In a cloud with almost nothing facing up (under 12 % of the normals, walls alone), a floor is laid at the walls' feet under every stack the walls enclose when at least this share of those stacks are empty (walls alone: 0.80-1.00; a scan with its floor or its ceiling: up to 0.51, but then at least 17 % of its normals face up) (not in the paper); uses missing_floor_min_height for the walls, whose 0 = off.
     anisotropic: true  # Nearest busy voxel searched in the half-space z' >= z (§3.2); False = isotropic PF.
     use_visibility: true  # Include D_vis of Eq. (3) in the clustering distance.
     visibility_targets: 512  # Number of target stacks the visibility vectors are measured against (see docs).

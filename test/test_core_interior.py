@@ -1,20 +1,26 @@
-"""§3.1 interior free space: busy_along, Eq. (1), the missing floor and the Potts MRF min-cut."""
+"""§3.1 interior free space: busy_along, Eq. (1), missing floors, the Potts MRF min-cut."""
 
 from core_fixtures import box_shell
 import numpy as np
 import pytest
 
+from room_segmentation.core import SegmentationParams
+from room_segmentation.core.directions import UP_MIN_SHARE
 from room_segmentation.core.free_space import longest_runs
 from room_segmentation.core.interior import (
+    _floor_inside_walls,
     _missing_floor,
     busy_along,
     busy_below_above,
     close_holes,
+    enclosed_stacks,
     enclosure_evidence,
     fill_enclosed_holes,
     interior_min_cut,
+    lay_floor_inside_walls,
     lay_missing_floor,
 )
+from room_segmentation.core.pipeline import lay_floors
 
 PAPER_WEIGHTS = (0.43, 0.1425, 0.1425, 0.1425, 0.1425)
 X, Y = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
@@ -329,3 +335,88 @@ def test_missing_floor_brute_force():
         np.testing.assert_array_equal(z, level[i, j])
     out, laid = lay_missing_floor(busy, min_height, share + 0.01, reach)
     assert laid == 0 and out is busy
+
+
+# --- walls alone: a floor laid inside the walls ------------------------------------------------
+
+@pytest.mark.parametrize('yaw_deg', [0.0, 17.0])
+def test_enclosed_stacks_match_brute_force_rays(yaw_deg):
+    rng = np.random.default_rng(int(yaw_deg))
+    wall = rng.random((13, 10)) < 0.12
+    wall[2:11, 2] = wall[2:11, 8] = wall[2, 2:9] = wall[10, 2:9] = True
+    dom1 = np.array([np.cos(np.radians(yaw_deg)), np.sin(np.radians(yaw_deg)), 0.0])
+    hits = np.zeros(wall.shape, dtype=int)
+    for k in range(16):
+        a = np.radians(yaw_deg) + 2 * np.pi * k / 16
+        d = np.array([np.cos(a), np.sin(a), 0.0])
+        hits += brute_force_busy_along(wall[:, :, None], d)[:, :, 0]
+    for share in (0.75, 0.5, 1.0):
+        np.testing.assert_array_equal(enclosed_stacks(wall, dom1, hit_share=share),
+                                      (hits >= share * 16) & ~wall)
+
+
+def test_a_door_and_a_window_keep_a_room_enclosed_and_the_outside_is_not():
+    # an L-shaped building (x, y in cells): room A 5-25 x 5-15, room B 5-15 x 15-25 above its
+    # west half, a door between them, a door and a window to the outside; the notch
+    # 15-25 x 15-25 lies outside
+    wall = np.zeros((31, 31), dtype=bool)
+    wall[5:26, 5] = wall[5:26, 15] = wall[5, 5:26] = wall[25, 5:16] = True
+    wall[15, 15:26] = wall[5:16, 25] = True
+    wall[8:11, 15] = False                      # the door between A and B
+    wall[25, 8:11] = False                      # the door to the outside
+    wall[18:22, 5] = False                      # the window
+    enclosed = enclosed_stacks(wall, np.array([1.0, 0.0, 0.0]))
+    inside = np.zeros_like(wall)
+    inside[6:25, 6:15] = inside[6:15, 16:25] = True
+    building = inside | wall
+    building[8:11, 15] = building[25, 8:11] = building[18:22, 5] = True
+    assert not enclosed[~building].any()        # around the building and in its notch
+    near_opening = np.zeros_like(wall)
+    near_opening[20:26, 6:13] = near_opening[16:24, 5:10] = True   # within 4 cells
+    assert enclosed[inside & ~near_opening].all()
+    assert enclosed[inside].mean() > 0.9
+
+
+def test_a_floor_is_laid_inside_walls_with_neither_floor_nor_ceiling():
+    # the two rooms cut to a band of heights: their stacks are empty but for the desk and
+    # the door's lintel (12 of the 165 stacks the walls enclose)
+    busy = _floorless_rooms(ceiling=False)
+    level, enclosed, share = _floor_inside_walls(busy, 6, 4, X)
+    inside = np.zeros(busy.shape[:2], dtype=bool)
+    inside[1:20, 1:10] = True
+    inside[10, :4] = inside[10, 7:] = False     # the dividing wall, but for its door
+    np.testing.assert_array_equal(enclosed, inside)
+    assert share == (165 - 12) / 165
+    out, laid = lay_floor_inside_walls(busy, 6, X, min_share=0.5, reach=4)
+    added = out & ~busy
+    assert laid == added.sum() == 165           # under the desk (z = 3) and the lintel too
+    np.testing.assert_array_equal(added[:, :, 0], inside)   # at the walls' feet
+    assert not added[:, :, 1:].any()
+    out, laid = lay_floor_inside_walls(busy, 6, X, min_share=share + 0.01, reach=4)
+    assert laid == 0 and out is busy
+
+
+def test_no_floor_is_laid_inside_walls_under_a_floor_or_a_ceiling():
+    with_ceiling = _floorless_rooms()             # no floor, but the ceiling is there
+    with_floor = _floorless_rooms(ceiling=False)
+    with_floor[:, :, 0] = True
+    with_floor[12:19, 2:9, 0] = False             # a floor hole (shadow)
+    for busy, empty in ((with_ceiling, 0), (with_floor, 49)):
+        assert _floor_inside_walls(busy, 6, 4, X)[2] == empty / 165
+        out, laid = lay_floor_inside_walls(busy, 6, X, min_share=0.5, reach=4)
+        assert laid == 0 and out is busy
+    for min_height in (0, 12):                    # off, or no run that tall (no wall)
+        out, laid = lay_floor_inside_walls(_floorless_rooms(ceiling=False), min_height, X,
+                                           min_share=0.5, reach=4)
+        assert laid == 0
+
+
+def test_the_floor_inside_walls_needs_few_normals_facing_up_too():
+    # lay_floors opens the walls-alone step only for a cloud with under 12 % of its normals
+    # facing up (directions.UP_MIN_SHARE): an empty share over the gate alone is not enough
+    busy = _floorless_rooms(ceiling=False)
+    params = SegmentationParams()               # 0.18 m voxels: walls of 1 m = 6 layers
+    laid = lay_floors(busy, X, UP_MIN_SHARE - 0.01, params)
+    assert (laid & ~busy)[:, :, 0].sum() == 165
+    assert lay_floors(busy, X, UP_MIN_SHARE, params) is busy
+    assert lay_floors(busy, X, 0.0, SegmentationParams(missing_floor_min_height=0.0)) is busy

@@ -5,6 +5,7 @@ import pytest
 from sklearn.metrics import adjusted_rand_score
 
 from room_segmentation.core import SegmentationParams, segment_rooms
+from room_segmentation.evaluation.metrics import floor_metrics, sample_cell_map
 from room_segmentation.simulation import (
     ScannerModel,
     office_building,
@@ -83,6 +84,28 @@ def test_office_whose_floor_was_left_out():
     assert adjusted_rand_score(gt[inside], seg.labels[inside]) >= 0.85
     paper = segment_rooms(points, SegmentationParams(missing_floor_min_height=0.0))
     assert adjusted_rand_score(gt[inside], paper.labels[inside]) < 0.6
+
+
+@pytest.mark.slow
+def test_office_cut_to_a_band_of_walls():
+    # a band of heights (0.1-2.0 m above the floor) cut out for a 2D costmap: walls and
+    # furniture, neither floor nor ceiling. A floor is laid inside the walls
+    # (walls_only_min_share); without it nothing is interior but the space over furniture
+    scan = simulate(office_building(seed=1, n_north=2, n_south=1), seed=1, n_points=200_000)
+    keep = np.abs(scan.points[:, 2] - (scan.points[:, 2].min() + 1.05)) < 0.95
+    points, gt = scan.points[keep], scan.gt_labels[keep]
+    inside = gt >= 0
+    seg = segment_rooms(points)
+    assert seg.n_rooms == 4 == len(np.unique(gt[inside]))
+    assert adjusted_rand_score(gt[inside], seg.labels[inside]) >= 0.9
+    # the room map answers for the whole floor, not only next to the walls' points
+    raster, origin = scan.gt_raster(0.05)
+    answers = sample_cell_map(seg.room_map_within(0.3), seg.grid.origin[:2],
+                              seg.grid.voxel_size, raster.shape, origin, 0.05)
+    metrics = floor_metrics(raster, answers)
+    assert metrics.room_errors == 0 and metrics.iou_mean_gt >= 90.0
+    paper = segment_rooms(points, SegmentationParams(missing_floor_min_height=0.0))
+    assert adjusted_rand_score(gt[inside], paper.labels[inside]) < 0.5
 
 
 @pytest.mark.slow

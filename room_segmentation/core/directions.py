@@ -371,7 +371,8 @@ def up_axis_warning(normals: np.ndarray, positions: np.ndarray | None = None) ->
       small rooms and robots' scans on their side, whose shares stay above 0.6.
     * how many normals face up at all: under ``UP_MIN_SHARE`` (0.12) of them the cloud has
       neither floor nor ceiling (walls alone: 0.01-0.08; upright with a floor or a ceiling at
-      least 0.17), which the two ratios miss when its walls face neither x nor y.
+      least 0.17), which the two ratios miss when its walls face neither x nor y. The
+      pipeline then lays a floor inside the walls (:func:`.interior.lay_floor_inside_walls`).
 
     Parameters
     ----------
@@ -398,7 +399,8 @@ def up_axis_warning(normals: np.ndarray, positions: np.ndarray | None = None) ->
         return (f'few surfaces face up: {100 * share[2]:.0f} % of the normals lie within '
                 f'{UP_CONE_DEG:.0f} deg of z (a floor or a ceiling gives at least '
                 f'{100 * UP_MIN_SHARE:.0f} %); a cloud of walls with no floor and no ceiling is '
-                "not segmented well; if the cloud is y-up, pass --up y (node: up_axis 'y')")
+                'segmented on a floor laid inside its walls, and its points label only the '
+                "floor next to them; if the cloud is y-up, pass --up y (node: up_axis 'y')")
     if small and not few:
         side = int(np.argmax(planes[:2]))
     axis = 'xy'[side]
@@ -453,12 +455,34 @@ def estimate_dominant_directions(points: np.ndarray, params, rng: np.random.Gene
     (2, 3) float64 ndarray
         Horizontal unit vectors dom1 and dom2, their yaws multiples of ``YAW_STEP_DEG``.
     """
+    return directions_and_up_share(points, params, rng, warn)[0]
+
+
+def directions_and_up_share(points: np.ndarray, params, rng: np.random.Generator,
+                            warn: Callable[[str], None] | None = None
+                            ) -> tuple[np.ndarray, float]:
+    """:func:`estimate_dominant_directions`, and the share of the normals that face up.
+
+    Returns
+    -------
+    dom : (2, 3) float64 ndarray
+        dom1 and dom2.
+    up_share : float in [0, 1]
+        Share of the normals within ``UP_CONE_DEG`` of z (:func:`up_axis_shares`; 0 without
+        normals): under ``UP_MIN_SHARE`` the cloud has neither floor nor ceiling.
+    """
     normals, positions = estimate_normals(points, params.normal_radius, params.normal_max_nn,
                                           params.direction_max_samples, with_positions=True)
+    up_share = float(up_axis_shares(normals)[2]) if len(normals) else 0.0
     if warn is not None:
         message = up_axis_warning(normals, positions)
         if message is not None:
             warn(message)
+    return _directions_of_normals(normals, params, rng), up_share
+
+
+def _directions_of_normals(normals: np.ndarray, params, rng: np.random.Generator) -> np.ndarray:
+    """dom1 and dom2 from the unit normals (k-means, modes, horizontal selection, yaw step)."""
     if len(normals) < params.direction_clusters:
         return np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
     axes, counts = spherical_axis_kmeans(normals, params.direction_clusters, rng)

@@ -162,6 +162,107 @@ def lay_missing_floor(busy: np.ndarray, min_height: int, min_share: float = 0.0,
     return out, int(lifted.sum())
 
 
+ENCLOSURE_RAYS = 16
+"""Horizontal rays cast from each stack by :func:`enclosed_stacks`, evenly around from dom1."""
+ENCLOSURE_HIT_SHARE = 0.75
+"""A stack is enclosed when at least this share of its rays meets a wall: a door or a window
+lets one or two of them out, the space outside a building or in a notch of it at least four
+(docs/method.md, "Walls alone")."""
+
+
+def enclosed_stacks(wall: np.ndarray, dom1: np.ndarray, rays: int = ENCLOSURE_RAYS,
+                    hit_share: float = ENCLOSURE_HIT_SHARE) -> np.ndarray:
+    """Stacks off the walls from which most horizontal rays meet a wall (not in the paper).
+
+    The 2D counterpart of the horizontal indicators of Eq. (1): where 1(dom1) and 1(dom2) ask
+    for a busy voxel both ways along two directions, this casts ``rays`` rays evenly around,
+    the first along ``dom1``, through the wall mask and counts those that meet a wall.
+
+    Parameters
+    ----------
+    wall : (nx, ny) bool ndarray
+        Wall stacks.
+    dom1 : (3,) float
+        First dominant direction (horizontal).
+    rays : int
+    hit_share : float in [0, 1]
+
+    Returns
+    -------
+    (nx, ny) bool ndarray
+        Stacks that are not wall and whose rays meet a wall at least ``hit_share * rays`` times.
+    """
+    column = wall[:, :, None]
+    base = np.arctan2(dom1[1], dom1[0])
+    hits = np.zeros(wall.shape, dtype=np.int32)
+    for angle in base + 2 * np.pi * np.arange(rays) / rays:
+        hits += busy_along(column, np.array([np.cos(angle), np.sin(angle), 0.0]))[:, :, 0]
+    return (hits >= hit_share * rays) & ~wall
+
+
+def _floor_inside_walls(busy: np.ndarray, min_height: int, reach: int, dom1: np.ndarray):
+    """Floor level, enclosed stacks and their empty share for :func:`lay_floor_inside_walls`.
+
+    Returns ``(level, enclosed, share)``; ``None`` when no wall stands or none encloses a stack.
+    """
+    found = _missing_floor(busy, min_height, reach)
+    if found is None:
+        return None
+    enclosed = enclosed_stacks(longest_runs(busy)[0] >= min_height, dom1)
+    if not enclosed.any():
+        return None
+    empty = enclosed & ~busy.any(axis=2)
+    return found[0], enclosed, empty.sum() / enclosed.sum()
+
+
+def lay_floor_inside_walls(busy: np.ndarray, min_height: int, dom1: np.ndarray,
+                           min_share: float, reach: int = 16) -> tuple[np.ndarray, int]:
+    """Lay a floor inside the walls of a cloud that holds walls alone (not in the paper).
+
+    A band of heights cut out of a map for a 2D costmap, or a cloud cropped above the floor and
+    below the ceiling, keeps the walls and the furniture but neither floor nor ceiling: the
+    stacks of the rooms are empty, nothing is busy below their free space, and Eq. (1) finds
+    no interior (w1 = 0.43). :func:`lay_missing_floor` cannot help, as it lays a floor only
+    under stacks that hold something. Here the stacks the walls enclose
+    (:func:`enclosed_stacks`) get a floor at the level of the nearest wall's foot
+    (:func:`_missing_floor`) when at least ``min_share`` of them are empty: a scan with its
+    floor or its ceiling has few empty stacks inside its walls, a band of walls has most of
+    them empty (docs/method.md, "Walls alone", gives the shares measured). The ceiling is left
+    to the virtual one over the grid (:func:`.potential_field.anisotropic_potential_field`);
+    floor, walls and the horizontal indicators of Eq. (1) then make the rooms interior.
+
+    Parameters
+    ----------
+    busy : (nx, ny, nz) bool ndarray
+        Busy voxels after the vertical morphology.
+    min_height : int
+        Least height [voxels] of a wall's run; 0 leaves ``busy`` as it is.
+    dom1 : (3,) float
+        First dominant direction.
+    min_share : float in [0, 1]
+        Least share of the enclosed stacks that must be empty for the floor to be laid.
+    reach : int
+        As for :func:`lay_missing_floor`.
+
+    Returns
+    -------
+    busy : (nx, ny, nz) bool ndarray
+        ``busy`` itself when nothing is laid.
+    laid : int
+        Stacks given a floor voxel (every enclosed stack).
+    """
+    if min_height <= 0 or busy.shape[2] < 2:
+        return busy, 0
+    found = _floor_inside_walls(busy, min_height, reach, dom1)
+    if found is None or found[2] < min_share:
+        return busy, 0
+    level, enclosed, _ = found
+    out = busy.copy()
+    i, j = np.nonzero(enclosed)
+    out[i, j, level[i, j]] = True
+    return out, int(len(i))
+
+
 def close_holes(indicator: np.ndarray, iterations: int) -> np.ndarray:
     """Fill holes in each horizontal layer of an indicator by a binary closing.
 

@@ -117,6 +117,7 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     'missing_floor_min_height': Interval(float, 0.0, None),
     'missing_floor_min_share': Interval(float, 0.0, 1.0),
     'missing_floor_reach': Interval(float, 0.0, None),
+    'walls_only_min_share': Interval(float, 0.0, 1.0),
     # 3.2 potential field and visibility
     'anisotropic': Boolean(),
     'use_visibility': Boolean(),
@@ -263,6 +264,12 @@ class SegmentationParams:
     missing_floor_reach: float = 3.0
     """A wall's foot lies within missing_floor_min_height of the lowest point within this
     distance [m] (so a lintel or beam is not taken for a wall standing on the floor)."""
+    walls_only_min_share: float = 0.5
+    """In a cloud with almost nothing facing up (under 12 % of the normals, walls alone), a
+    floor is laid at the walls' feet under every stack the walls enclose when at least this
+    share of those stacks are empty (walls alone: 0.80-1.00; a scan with its floor or its
+    ceiling: up to 0.51, but then at least 17 % of its normals face up) (not in the paper);
+    uses missing_floor_min_height for the walls, whose 0 = off."""
 
     # --- §3.2 anisotropic potential field and visibility ------------------------------------
     anisotropic: bool = True

@@ -113,20 +113,11 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
 
     with prof.stage('dominant_directions'):
         warnings: list[str] = []
-        dom = directions.estimate_dominant_directions(pts, params, rng, warn=warnings.append)
+        dom, up_share = directions.directions_and_up_share(pts, params, rng,
+                                                           warn=warnings.append)
 
     with prof.stage('interior'):
-        if params.missing_floor_min_height > 0:
-            busy, laid = interior.lay_missing_floor(
-                busy, max(1, int(round(params.missing_floor_min_height / s))),
-                params.missing_floor_min_share,
-                max(1, int(round(params.missing_floor_reach / s))))
-            if laid:
-                # the runs over a laid floor are no longer the lowest (table tops, shelves)
-                busy = free_space.vertical_morphology(busy, params.morphology_max_run)
-                if progress is not None:
-                    progress(f'{laid} stacks have no floor under them (a cloud without its '
-                             'floor): a floor is laid at the foot of the nearest wall')
+        busy = lay_floors(busy, dom[0], up_share, params, progress)
         evidence = interior.enclosure_evidence(
             busy, dom, (params.w_below, params.w_above, params.w_both_z, params.w_dom1,
                         params.w_dom2),
@@ -271,6 +262,57 @@ def busy_voxels(occupied: np.ndarray, params: SegmentationParams,
         if carried and progress is not None:
             progress(f'{carried} wall stacks have open tops (a narrow-field scan): carried '
                      f'up to the top of the grid')
+    return busy
+
+
+def lay_floors(busy: np.ndarray, dom1: np.ndarray, up_share: float, params: SegmentationParams,
+               progress: Callable[[str], None] | None = None) -> np.ndarray:
+    """The floor Eq. (1) of §3.1 needs where the cloud left it out (not in the paper).
+
+    Two steps, each behind its own gate, then the vertical morphology again (a table top or
+    shelf over a laid floor is no longer its stack's lowest run): a floor inside the walls of
+    a cloud of walls alone (``interior.lay_floor_inside_walls``, only when ``up_share`` is
+    under ``directions.UP_MIN_SHARE``), then a floor under the lifted stacks of a cloud
+    without its floor (``interior.lay_missing_floor``). ``missing_floor_min_height`` = 0
+    turns both off.
+
+    Parameters
+    ----------
+    busy : (nx, ny, nz) bool ndarray
+        Busy voxels after the vertical morphology and the open wall tops.
+    dom1 : (3,) float
+        First dominant direction.
+    up_share : float
+        Share of the normals facing up (``directions.directions_and_up_share``).
+    params : SegmentationParams
+    progress : callable, optional
+
+    Returns
+    -------
+    (nx, ny, nz) bool ndarray
+        ``busy`` itself when no floor is laid.
+    """
+    if params.missing_floor_min_height <= 0:
+        return busy
+    s = params.voxel_size
+    height = max(1, int(round(params.missing_floor_min_height / s)))
+    reach = max(1, int(round(params.missing_floor_reach / s)))
+    steps = []
+    if up_share < directions.UP_MIN_SHARE:
+        steps.append((lambda b: interior.lay_floor_inside_walls(
+            b, height, dom1, params.walls_only_min_share, reach),
+            'stacks inside the walls have no floor and most are empty (a cloud of walls '
+            'alone): a floor is laid at the foot of the nearest wall'))
+    steps.append((lambda b: interior.lay_missing_floor(b, height, params.missing_floor_min_share,
+                                                       reach),
+                  'stacks have no floor under them (a cloud without its floor): a floor is '
+                  'laid at the foot of the nearest wall'))
+    for lay, message in steps:
+        busy, laid = lay(busy)
+        if laid:
+            busy = free_space.vertical_morphology(busy, params.morphology_max_run)
+            if progress is not None:
+                progress(f'{laid} {message}')
     return busy
 
 
