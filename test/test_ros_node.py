@@ -584,6 +584,32 @@ def test_a_cloud_on_its_side_gets_the_up_axis_fix(session, building):
     assert session['proc'].poll() is None and 'Traceback' not in log.read_text()
 
 
+def test_a_band_of_walls_is_served_with_rooms(session, building):
+    """A cloud cut to 0.1-2.0 m above the floor (a 2D costmap's band): rooms, and answers."""
+    points, seg = building
+    probe, log = session['probe'], session['log']
+    floor = np.percentile(points[:, 2], 1.0)
+    band = points[np.abs(points[:, 2] - (floor + 1.05)) < 0.95]
+    expected = segment_rooms(band, SegmentationParams())
+    assert abs(expected.n_rooms - seg.n_rooms) <= 1   # a floor was laid inside the walls
+    before = probe.counts()
+    probe.pub.publish(xyz_cloud(band))
+    try:
+        assert served(probe, len(band), before), log.read_text()[-3000:]
+        _, room_ids, _ = read_labelled_cloud(probe.received['cloud'][-1])
+        np.testing.assert_array_equal(room_ids, expected.labels)
+        assert len(probe.received['list'][-1].rooms) == expected.n_rooms
+        for room in expected.rooms:                # the room map covers the floor
+            cells = np.argwhere(expected.room_map == room.room_id)
+            x, y = expected.grid.cell_centres_xy(cells[len(cells) // 2][None])[0]
+            assert probe.room_at(x, y).room_id == room.room_id
+        assert 'few surfaces face up' in log.read_text() or \
+            'the cloud may lie on its side' in log.read_text()
+    finally:
+        serve_building_again(probe, points, log)
+    assert session['proc'].poll() is None and 'Traceback' not in log.read_text()
+
+
 def test_node_loads_the_shipped_config(ros_env):
     """config/room_segmentation.yaml sets every parameter; the node starts with it."""
     from rcl_interfaces.srv import GetParameters
