@@ -60,7 +60,8 @@ def gate_shares(points: np.ndarray, params) -> tuple[float, ...]:
                                                   np.random.default_rng(params.random_seed))
     inside = interior._floor_inside_walls(
         busy, max(1, int(round(params.missing_floor_min_height / s))),
-        max(1, int(round(params.missing_floor_reach / s))), dom[0])
+        max(1, int(round(params.missing_floor_reach / s))), dom[0],
+        max(1, int(round(interior.WALL_MAX_GAP / s))))
     empty = float('nan') if inside is None else float(inside[2])
     normals, positions = directions.estimate_normals(
         pts, params.normal_radius, params.normal_max_nn, params.direction_max_samples,

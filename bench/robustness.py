@@ -137,6 +137,8 @@ PERTURBATIONS: dict[str, Perturbation] = {
     'no floor, thinned to 1/5': _then(_FLOORLESS, _thinned(0.2)),
     'no ceiling (cropped 2 m above the floor)': _CROPPED,
     'no floor, no ceiling (walls only)': _WALLS_ONLY,
+    'walls only, thinned to 1/5': _then(_WALLS_ONLY, _thinned(0.2)),
+    'walls only, 5 % uniform random points': _then(_WALLS_ONLY, _uniform(0.05)),
     'on its side (y up, read as z up)': _moved(lambda p, rng: p[:, [0, 2, 1]]),
 }
 

@@ -13,12 +13,14 @@ from room_segmentation.core.interior import (
     busy_along,
     busy_below_above,
     close_holes,
+    close_short_gaps,
     enclosed_stacks,
     enclosure_evidence,
     fill_enclosed_holes,
     interior_min_cut,
     lay_floor_inside_walls,
     lay_missing_floor,
+    wall_stacks,
 )
 from room_segmentation.core.pipeline import lay_floors
 
@@ -381,18 +383,19 @@ def test_a_floor_is_laid_inside_walls_with_neither_floor_nor_ceiling():
     # the two rooms cut to a band of heights: their stacks are empty but for the desk and
     # the door's lintel (12 of the 165 stacks the walls enclose)
     busy = _floorless_rooms(ceiling=False)
-    level, enclosed, share = _floor_inside_walls(busy, 6, 4, X)
+    level, enclosed, share = _floor_inside_walls(busy, 6, 4, X, 4)
     inside = np.zeros(busy.shape[:2], dtype=bool)
     inside[1:20, 1:10] = True
     inside[10, :4] = inside[10, 7:] = False     # the dividing wall, but for its door
     np.testing.assert_array_equal(enclosed, inside)
     assert share == (165 - 12) / 165
-    out, laid = lay_floor_inside_walls(busy, 6, X, min_share=0.5, reach=4)
+    out, laid = lay_floor_inside_walls(busy, 6, X, min_share=0.5, reach=4, max_gap=4)
     added = out & ~busy
     assert laid == added.sum() == 165           # under the desk (z = 3) and the lintel too
     np.testing.assert_array_equal(added[:, :, 0], inside)   # at the walls' feet
     assert not added[:, :, 1:].any()
-    out, laid = lay_floor_inside_walls(busy, 6, X, min_share=share + 0.01, reach=4)
+    out, laid = lay_floor_inside_walls(busy, 6, X, min_share=share + 0.01, reach=4,
+                                        max_gap=4)
     assert laid == 0 and out is busy
 
 
@@ -402,12 +405,12 @@ def test_no_floor_is_laid_inside_walls_under_a_floor_or_a_ceiling():
     with_floor[:, :, 0] = True
     with_floor[12:19, 2:9, 0] = False             # a floor hole (shadow)
     for busy, empty in ((with_ceiling, 0), (with_floor, 49)):
-        assert _floor_inside_walls(busy, 6, 4, X)[2] == empty / 165
-        out, laid = lay_floor_inside_walls(busy, 6, X, min_share=0.5, reach=4)
+        assert _floor_inside_walls(busy, 6, 4, X, 4)[2] == empty / 165
+        out, laid = lay_floor_inside_walls(busy, 6, X, min_share=0.5, reach=4, max_gap=4)
         assert laid == 0 and out is busy
     for min_height in (0, 12):                    # off, or no run that tall (no wall)
         out, laid = lay_floor_inside_walls(_floorless_rooms(ceiling=False), min_height, X,
-                                           min_share=0.5, reach=4)
+                                           min_share=0.5, reach=4, max_gap=4)
         assert laid == 0
 
 
@@ -420,3 +423,36 @@ def test_the_floor_inside_walls_needs_few_normals_facing_up_too():
     assert (laid & ~busy)[:, :, 0].sum() == 165
     assert lay_floors(busy, X, UP_MIN_SHARE, params) is busy
     assert lay_floors(busy, X, 0.0, SegmentationParams(missing_floor_min_height=0.0)) is busy
+
+
+def test_sparse_walls_still_enclose_a_band():
+    # a thinned band samples each wall with gaps: no busy run of 1 m is left, but short gaps
+    # do not break a wall, and the rooms inside them still get their floor at the walls' feet
+    busy = _floorless_rooms(ceiling=False)
+    busy[:, :, 1::2] = False
+    assert longest_runs(busy)[0].max() == 1
+    out, laid = lay_floor_inside_walls(busy, 6, X, min_share=0.5, reach=4, max_gap=4)
+    assert laid == 165
+    assert (np.argwhere(out & ~busy)[:, 2] == 0).all()
+
+
+def test_close_short_gaps_brute_force():
+    rng = np.random.default_rng(3)
+    busy = rng.random((7, 6, 15)) < 0.25
+    for max_gap in (0, 1, 3, 6):
+        out = close_short_gaps(busy, max_gap)
+        for i in range(7):
+            for j in range(6):
+                z = np.flatnonzero(busy[i, j])
+                want = busy[i, j].copy()
+                for a, b in zip(z[:-1], z[1:]):
+                    if b - a - 1 <= max_gap:
+                        want[a:b] = True
+                np.testing.assert_array_equal(out[i, j], want)
+    # a wall sampled every other layer is a wall; floor and ceiling 8 apart are not
+    column = np.zeros((1, 1, 12), dtype=bool)
+    column[0, 0, 0:10:2] = True
+    assert wall_stacks(column, 6, 4)[0, 0] and not wall_stacks(column, 6, 0)[0, 0]
+    column[:] = False
+    column[0, 0, [1, 10]] = True
+    assert not wall_stacks(column, 6, 4)[0, 0] and wall_stacks(column, 6, 8)[0, 0]

@@ -87,17 +87,21 @@ def busy_along(busy: np.ndarray, direction: np.ndarray) -> np.ndarray:
     return hit.transpose(1, 0, 2)
 
 
-def _missing_floor(busy: np.ndarray, min_height: int, reach: int):
+def _missing_floor(busy: np.ndarray, min_height: int, reach: int,
+                   wall: np.ndarray | None = None):
     """Floor level and lifted stacks for :func:`lay_missing_floor`.
 
     Returns ``(level, lifted, share)``: the layer of the nearest wall's foot per stack, the
     lifted stacks and their share of the non-empty stacks; ``None`` when no wall stands.
+    ``wall`` : (nx, ny) bool, the wall stacks (default: a busy run of ``min_height``).
     """
     nz = busy.shape[2]
     nonempty = busy.any(axis=2)
     low = np.where(nonempty, np.argmax(busy, axis=2), nz).astype(np.int32)
     lowest_near = ndimage.minimum_filter(low, size=2 * reach + 1, mode='constant', cval=nz)
-    foot = (longest_runs(busy)[0] >= min_height) & (low - lowest_near < min_height)
+    if wall is None:
+        wall = longest_runs(busy)[0] >= min_height
+    foot = wall & (low - lowest_near < min_height)
     if not foot.any():
         return None
     nearest = ndimage.distance_transform_edt(~foot, return_distances=False,
@@ -162,12 +166,55 @@ def lay_missing_floor(busy: np.ndarray, min_height: int, min_share: float = 0.0,
     return out, int(lifted.sum())
 
 
+WALL_MAX_GAP = 1.5
+"""Free gaps [m] up to this long inside a stack do not break a wall (:func:`wall_stacks`): a
+sparse band samples a wall with gaps, while a room's free height (2.1 m under a lintel, more
+under a ceiling) is longer."""
 ENCLOSURE_RAYS = 16
 """Horizontal rays cast from each stack by :func:`enclosed_stacks`, evenly around from dom1."""
 ENCLOSURE_HIT_SHARE = 0.75
 """A stack is enclosed when at least this share of its rays meets a wall: a door or a window
 lets one or two of them out, the space outside a building or in a notch of it at least four
 (docs/method.md, "Walls alone")."""
+
+
+def close_short_gaps(busy: np.ndarray, max_gap: int) -> np.ndarray:
+    """Busy voxels with every free run of at most ``max_gap`` voxels between two busy ones filled.
+
+    Parameters
+    ----------
+    busy : (nx, ny, nz) bool ndarray
+    max_gap : int
+        Longest free run [voxels] filled; free runs open below or above are never filled.
+
+    Returns
+    -------
+    (nx, ny, nz) bool ndarray
+    """
+    nz = busy.shape[2]
+    below = np.empty(busy.shape, dtype=np.int32)   # free voxels since the last busy one
+    above = np.empty(busy.shape, dtype=np.int32)
+    for out, layers in ((below, range(nz)), (above, range(nz - 1, -1, -1))):
+        run = np.full(busy.shape[:2], nz + 1, dtype=np.int32)
+        for z in layers:
+            run = np.where(busy[:, :, z], 0, run + 1)
+            out[:, :, z] = run
+    return busy | ((below <= nz) & (above <= nz) & (below + above - 1 <= max_gap))
+
+
+def wall_stacks(busy: np.ndarray, min_height: int, max_gap: int) -> np.ndarray:
+    """Stacks with a busy run of ``min_height`` voxels once free gaps of ``max_gap`` are closed.
+
+    Parameters
+    ----------
+    busy : (nx, ny, nz) bool ndarray
+    min_height, max_gap : int [voxels]
+
+    Returns
+    -------
+    (nx, ny) bool ndarray
+    """
+    return longest_runs(close_short_gaps(busy, max_gap))[0] >= min_height
 
 
 def enclosed_stacks(wall: np.ndarray, dom1: np.ndarray, rays: int = ENCLOSURE_RAYS,
@@ -200,23 +247,29 @@ def enclosed_stacks(wall: np.ndarray, dom1: np.ndarray, rays: int = ENCLOSURE_RA
     return (hits >= hit_share * rays) & ~wall
 
 
-def _floor_inside_walls(busy: np.ndarray, min_height: int, reach: int, dom1: np.ndarray):
+def _floor_inside_walls(busy: np.ndarray, min_height: int, reach: int, dom1: np.ndarray,
+                        max_gap: int):
     """Floor level, enclosed stacks and their empty share for :func:`lay_floor_inside_walls`.
 
     Returns ``(level, enclosed, share)``; ``None`` when no wall stands or none encloses a stack.
     """
-    found = _missing_floor(busy, min_height, reach)
+    nonempty = busy.any(axis=2)
+    wall = wall_stacks(busy, min_height, max_gap)
+    # the feet of walls with a busy run that tall (as for the missing floor), else of these
+    found = _missing_floor(busy, min_height, reach) or _missing_floor(busy, min_height, reach,
+                                                                      wall)
     if found is None:
         return None
-    enclosed = enclosed_stacks(longest_runs(busy)[0] >= min_height, dom1)
+    enclosed = enclosed_stacks(wall, dom1)
     if not enclosed.any():
         return None
-    empty = enclosed & ~busy.any(axis=2)
+    empty = enclosed & ~nonempty
     return found[0], enclosed, empty.sum() / enclosed.sum()
 
 
 def lay_floor_inside_walls(busy: np.ndarray, min_height: int, dom1: np.ndarray,
-                           min_share: float, reach: int = 16) -> tuple[np.ndarray, int]:
+                           min_share: float, reach: int = 16,
+                           max_gap: int = 8) -> tuple[np.ndarray, int]:
     """Lay a floor inside the walls of a cloud that holds walls alone (not in the paper).
 
     A band of heights cut out of a map for a 2D costmap, or a cloud cropped above the floor and
@@ -224,10 +277,13 @@ def lay_floor_inside_walls(busy: np.ndarray, min_height: int, dom1: np.ndarray,
     stacks of the rooms are empty, nothing is busy below their free space, and Eq. (1) finds
     no interior (w1 = 0.43). :func:`lay_missing_floor` cannot help, as it lays a floor only
     under stacks that hold something. Here the stacks the walls enclose
-    (:func:`enclosed_stacks`) get a floor at the level of the nearest wall's foot
-    (:func:`_missing_floor`) when at least ``min_share`` of them are empty: a scan with its
-    floor or its ceiling has few empty stacks inside its walls, a band of walls has most of
-    them empty (docs/method.md, "Walls alone", gives the shares measured). The ceiling is left
+    (:func:`enclosed_stacks`; a wall is a stack with a busy run of ``min_height`` once its
+    free gaps of at most ``max_gap`` are closed, :func:`wall_stacks`, since a sparse band
+    samples a wall with gaps) get a floor at the level of the nearest wall's foot
+    (:func:`_missing_floor`: of the walls with a busy run that tall, or, where none has one,
+    of these) when at least ``min_share`` of them are empty: a scan with its floor or its
+    ceiling has few empty stacks inside its walls, a band of walls has most of them empty
+    (docs/method.md, "Walls alone", gives the shares measured). The ceiling is left
     to the virtual one over the grid (:func:`.potential_field.anisotropic_potential_field`);
     floor, walls and the horizontal indicators of Eq. (1) then make the rooms interior.
 
@@ -236,13 +292,15 @@ def lay_floor_inside_walls(busy: np.ndarray, min_height: int, dom1: np.ndarray,
     busy : (nx, ny, nz) bool ndarray
         Busy voxels after the vertical morphology.
     min_height : int
-        Least height [voxels] of a wall's run; 0 leaves ``busy`` as it is.
+        Least height [voxels] of a wall's busy run; 0 leaves ``busy`` as it is.
     dom1 : (3,) float
         First dominant direction.
     min_share : float in [0, 1]
         Least share of the enclosed stacks that must be empty for the floor to be laid.
     reach : int
         As for :func:`lay_missing_floor`.
+    max_gap : int
+        Longest free gap [voxels] that does not break a wall (``WALL_MAX_GAP``).
 
     Returns
     -------
@@ -253,7 +311,7 @@ def lay_floor_inside_walls(busy: np.ndarray, min_height: int, dom1: np.ndarray,
     """
     if min_height <= 0 or busy.shape[2] < 2:
         return busy, 0
-    found = _floor_inside_walls(busy, min_height, reach, dom1)
+    found = _floor_inside_walls(busy, min_height, reach, dom1, max_gap)
     if found is None or found[2] < min_share:
         return busy, 0
     level, enclosed, _ = found
