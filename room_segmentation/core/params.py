@@ -267,9 +267,8 @@ class SegmentationParams:
     walls_only_min_share: float = 0.5
     """In a cloud with almost nothing facing up (under 12 % of the normals, walls alone), a
     floor is laid at the walls' feet under every stack the walls enclose when at least this
-    share of those stacks are empty (walls alone: 0.80-1.00; a scan with its floor or its
-    ceiling: up to 0.51, but then at least 17 % of its normals face up) (not in the paper);
-    uses missing_floor_min_height for the walls, whose 0 = off."""
+    share of those stacks are empty (walls alone: 0.65-1.00; docs/method.md, "Walls alone")
+    (not in the paper); uses missing_floor_min_height for the walls, whose 0 = off."""
 
     # --- §3.2 anisotropic potential field and visibility ------------------------------------
     anisotropic: bool = True
