@@ -56,16 +56,16 @@ def gate_shares(points: np.ndarray, params) -> tuple[float, ...]:
     found = interior._missing_floor(busy, max(1, int(round(params.missing_floor_min_height / s))),
                                     max(1, int(round(params.missing_floor_reach / s))))
     lifted = float('nan') if found is None else float(found[2])
-    dom = directions.estimate_dominant_directions(pts, params,
-                                                  np.random.default_rng(params.random_seed))
+    normals, positions = directions.estimate_normals(
+        pts, params.normal_radius, params.normal_max_nn, params.direction_max_samples,
+        with_positions=True)
+    dom = directions._directions_of_normals(normals, params,
+                                            np.random.default_rng(params.random_seed))
     inside = interior._floor_inside_walls(
         busy, max(1, int(round(params.missing_floor_min_height / s))),
         max(1, int(round(params.missing_floor_reach / s))), dom[0],
         max(1, int(round(interior.WALL_MAX_GAP / s))))
     empty = float('nan') if inside is None else float(inside[2])
-    normals, positions = directions.estimate_normals(
-        pts, params.normal_radius, params.normal_max_nn, params.direction_max_samples,
-        with_positions=True)
     share = directions.up_axis_shares(normals)
     planes = directions.largest_planes(normals, positions)
     return (lifted, float(share[2]), float(share[:2].max()), float(planes[2]),

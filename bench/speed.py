@@ -7,15 +7,15 @@ Each size is an office building with that many rooms along a corridor (half nort
 ray-cast with the project's simulator. Prints a Markdown table: floor area, points, voxels,
 median wall time per stage over the repeats, and the peak resident memory. ``--param`` changes
 a parameter (e.g. ``noise_lone_share=0``: without the noise check of the voxelization);
-``--band`` keeps only the points 0.1-2.0 m above the floor (walls alone, as for a 2D costmap;
-docs/method.md, "Walls alone").
+``--band`` keeps only the points 0.1-2.0 m above the floor (walls alone, as for a 2D costmap,
+cut as in bench/robustness.py; docs/method.md, "Walls alone").
 """
 
 import argparse
 import statistics
 import time
 
-import numpy as np
+from robustness import _WALLS_ONLY
 
 from room_segmentation.core import segment_rooms
 from room_segmentation.evaluation.commands import _params
@@ -38,10 +38,7 @@ def main():
     for n_rooms in (int(v) for v in args.sizes.split(',')):
         layout = office_building(seed=n_rooms, n_north=(n_rooms + 1) // 2, n_south=n_rooms // 2)
         scan = simulate(layout, seed=n_rooms, n_points=args.points_per_room * n_rooms)
-        points = scan.points
-        if args.band:
-            floor = np.percentile(points[:, 2], 1.0)
-            points = points[np.abs(points[:, 2] - (floor + 1.05)) < 0.95]
+        points = _WALLS_ONLY(scan.points, None)[0] if args.band else scan.points
         runs = []
         for _ in range(args.repeats):
             t0 = time.perf_counter()

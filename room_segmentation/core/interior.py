@@ -256,8 +256,9 @@ def _floor_inside_walls(busy: np.ndarray, min_height: int, reach: int, dom1: np.
     nonempty = busy.any(axis=2)
     wall = wall_stacks(busy, min_height, max_gap)
     # the feet of walls with a busy run that tall (as for the missing floor), else of these
-    found = _missing_floor(busy, min_height, reach) or _missing_floor(busy, min_height, reach,
-                                                                      wall)
+    found = _missing_floor(busy, min_height, reach)
+    if found is None:
+        found = _missing_floor(busy, min_height, reach, wall)
     if found is None:
         return None
     enclosed = enclosed_stacks(wall, dom1)
@@ -268,8 +269,8 @@ def _floor_inside_walls(busy: np.ndarray, min_height: int, reach: int, dom1: np.
 
 
 def lay_floor_inside_walls(busy: np.ndarray, min_height: int, dom1: np.ndarray,
-                           min_share: float, reach: int = 16,
-                           max_gap: int = 8) -> tuple[np.ndarray, int]:
+                           min_share: float, reach: int = 16, *,
+                           max_gap: int) -> tuple[np.ndarray, int]:
     """Lay a floor inside the walls of a cloud that holds walls alone (not in the paper).
 
     A band of heights cut out of a map for a 2D costmap, or a cloud cropped above the floor and

@@ -301,7 +301,7 @@ def lay_floors(busy: np.ndarray, dom1: np.ndarray, up_share: float, params: Segm
     if up_share < directions.UP_MIN_SHARE:
         steps.append((lambda b: interior.lay_floor_inside_walls(
             b, height, dom1, params.walls_only_min_share, reach,
-            max(1, int(round(interior.WALL_MAX_GAP / s)))),
+            max_gap=max(1, int(round(interior.WALL_MAX_GAP / s)))),
             'stacks inside the walls have no floor and most are empty (a cloud of walls '
             'alone): a floor is laid at the foot of the nearest wall'))
     steps.append((lambda b: interior.lay_missing_floor(b, height, params.missing_floor_min_share,
