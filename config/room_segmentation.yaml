@@ -28,6 +28,7 @@ room_segmentation_node:
     morphology_max_run: 0  # Longest busy run [voxels] freed by the busy-free-busy-free-busy pattern; 0 = any.
     open_wall_min_height: 1.0  # Busy runs at least this tall [m] whose top meets no scanned ceiling are carried up to the top of the grid (walls seen by a narrow-field lidar; not in the paper); 0 = off.
     open_wall_min_share: 0.1  # Walls are carried up only when at least this share of the wall stacks have open tops (a narrow-field scan; a terrestrial scan has about 1 %).
+    open_wall_min_length: 2.5  # Once walls are carried up, a line of wall stacks at least this long [m] is carried up wherever its top is uncovered, even next to a few stray points at its top's height (the far face of a thin wall); 0 = only open tops (not in the paper).
     normal_radius: 0.5  # Neighbourhood radius for normal estimation [m].
     normal_max_nn: 30  # Most neighbours used per normal.
     direction_clusters: 8  # Axes fitted by spherical k-means on the normals (more than three are allowed).

@@ -9,6 +9,7 @@ from room_segmentation.core.free_space import (
     extend_open_wall_tops,
     longest_runs,
     vertical_morphology,
+    wall_line_lengths,
 )
 
 
@@ -149,6 +150,89 @@ def test_a_few_open_tops_in_a_well_observed_scan_are_left_alone():
     assert out[10, 4:7, 9:].all()
 
 
+def _robot_scan_of_two_rooms():
+    """Busy voxels of two rooms split by a thin wall, as a low narrow-field lidar sees them.
+
+    The lidar saw the floor and each wall up to layer 9 (1.8 m), no ceiling; the dividing
+    wall at x = 10 is one stack thick, and its far face left a few hits in the stacks beside
+    its top (x = 11, layer 9, every third stack along the wall), as a thin wall does whose
+    face falls into the next column of voxels. A 0.8 m x 0.6 m cupboard stands in the east
+    room with the same stray hits beside its top.
+    """
+    busy = np.zeros((31, 21, 15), dtype=bool)
+    busy[:, :, 0] = True
+    busy[[0, 30], :, :10] = True
+    busy[:, [0, 20], :10] = True
+    busy[10, :, :10] = True                     # the dividing wall, 21 stacks long
+    busy[11, 1:20:3, 9] = True                  # stray hits on its far face
+    busy[20:24, 8:11, :10] = True               # the cupboard
+    busy[24, 9, 9] = True                       # a stray hit beside its top
+    return busy
+
+
+def test_a_long_wall_is_carried_up_past_stray_hits_beside_its_top():
+    busy = _robot_scan_of_two_rooms()
+    # without the line length the stray hits pass for the ceiling the wall meets: the
+    # wall stacks next to them stay as they are, and the rooms join over them
+    out, _ = extend_open_wall_tops(busy, min_run=6, min_share=0.1)
+    assert not out[10, 1:20, 10:].all(axis=1).all()
+    assert out[[0, 30], :, 10:].all()           # the outer walls' open tops are carried
+    # with it the whole dividing wall is carried up (its line is 21 stacks long) ...
+    out, carried = extend_open_wall_tops(busy, min_run=6, min_share=0.1, min_length=14)
+    assert out[10, :, 10:].all()
+    # ... and the cupboard, a line 4 stacks long, is carried as before: where its top is open
+    # (x = 20, 21), not within two stacks of the stray hit
+    assert out[20:22, 8:11, 10:].all()
+    assert not out[22:24, 8:11, 10:].any()
+    # the stray hits themselves are not walls and stay as they are
+    np.testing.assert_array_equal(out[11, 1:20], busy[11, 1:20])
+    # the gate still decides: a well-observed scan is left alone
+    out, carried = extend_open_wall_tops(busy, min_run=6, min_share=0.9, min_length=14)
+    assert carried == 0
+    np.testing.assert_array_equal(out, busy)
+
+
+def test_a_line_under_a_scanned_ceiling_is_left_alone_by_its_length():
+    # the walls and the partition under a scanned ceiling (test above): covered, or meeting
+    # the ceiling, whatever their length
+    busy, _ = box_shell((21, 11, 15), (0, 0, 0), (20, 10, 10))
+    busy[10, :, :10] = True
+    busy[5, 2:8, :8] = True
+    out, carried = extend_open_wall_tops(busy, min_run=6, min_share=0.0, min_length=3)
+    assert carried == 0
+    np.testing.assert_array_equal(out, busy)
+
+
+@pytest.mark.parametrize('angle_deg', [0.0, 30.0, 45.0, 72.0, 90.0])
+def test_wall_line_length_of_a_straight_wall_at_any_angle(angle_deg):
+    # n cells in a row are n cells long in any direction (no Manhattan assumption)
+    a = np.radians(angle_deg)
+    wall = np.zeros((60, 60), dtype=bool)
+    t = np.linspace(0.0, 30.0, 400)
+    wall[np.round(10 + t * np.cos(a)).astype(int), np.round(10 + t * np.sin(a)).astype(int)] = True
+    line, length = wall_line_lengths(wall)
+    assert line.max() == 1
+    assert length[1] == pytest.approx(31.0, abs=1.5)   # 30 cells between the ends, + 1
+
+
+def test_wall_line_lengths_brute_force():
+    rng = np.random.default_rng(5)
+    wall = rng.random((40, 30)) < 0.25
+    line, length = wall_line_lengths(wall)
+    assert length[0] == 0.0
+    assert (line > 0).sum() == wall.sum() and ((line > 0) == wall).all()
+    for k in range(1, line.max() + 1):
+        cells = np.argwhere(line == k).astype(np.float64)
+        cov = np.cov(cells.T, bias=True) if len(cells) > 1 else np.zeros((2, 2))
+        expected = np.sqrt(12.0 * np.linalg.eigvalsh(cov).max()) + 1.0
+        assert length[k] == pytest.approx(expected, rel=1e-9, abs=1e-9)
+    # the lines are the 8-connected components
+    from scipy import ndimage
+    ref, n = ndimage.label(wall, structure=np.ones((3, 3), dtype=bool))
+    assert n == line.max()
+    np.testing.assert_array_equal(ref, line)
+
+
 def test_open_wall_tops_brute_force():
     rng = np.random.default_rng(3)
     nx, ny, nz = 12, 10, 12
@@ -179,3 +263,56 @@ def test_open_wall_tops_brute_force():
             if not covered and not meets and top < nz - 1:
                 expected[top + 1:] = True
         np.testing.assert_array_equal(out[i, j], expected, err_msg=f'stack {i},{j}')
+
+
+def _lines_brute_force(wall):
+    """{stack: length} of the 8-connected lines of wall stacks, by flood fill and eigvalsh."""
+    left, length = set(zip(*np.nonzero(wall))), {}
+    while left:
+        todo, line = [left.pop()], []
+        while todo:
+            i, j = todo.pop()
+            line.append((i, j))
+            for n in [(i + a, j + b) for a in (-1, 0, 1) for b in (-1, 0, 1)]:
+                if n in left:
+                    left.remove(n)
+                    todo.append(n)
+        cells = np.array(line, dtype=np.float64)
+        lam = np.linalg.eigvalsh(np.cov(cells.T, bias=True)).max() if len(line) > 1 else 0.0
+        length.update({c: np.sqrt(12.0 * lam) + 1.0 for c in line})
+    return length
+
+
+def test_open_wall_tops_with_the_line_length_brute_force():
+    rng = np.random.default_rng(11)
+    nx, ny, nz = 24, 20, 12
+    busy = np.zeros((nx, ny, nz), dtype=bool)
+    busy[:, :, 0] = True
+    for _ in range(8):                          # straight walls of random length and height
+        i, j, n = rng.integers(0, nx), rng.integers(0, ny), rng.integers(1, 12)
+        h = rng.integers(3, nz)
+        if rng.random() < 0.5:
+            busy[i:i + n, j, :h] = True
+        else:
+            busy[i, j:j + n, :h] = True
+    busy |= rng.random(busy.shape) < 0.01      # stray hits, some beside the walls' tops
+    min_run, reach, min_length = 4, 2, 6
+    out, carried = extend_open_wall_tops(busy, min_run, reach=reach, min_length=min_length)
+    base, _ = extend_open_wall_tops(busy, min_run, reach=reach)
+    assert (out != base).any()                  # the line length carries more up
+    length, top = longest_runs(busy)
+    wall = length >= min_run
+    line_length = _lines_brute_force(wall)
+    for i in range(nx):
+        for j in range(ny):
+            expected = busy[i, j].copy()
+            t = top[i, j]
+            if wall[i, j] and not busy[i, j, t + 1:].any() and t < nz - 1:
+                meets = any(busy[a, b, max(t - 1, 0):t + 2].any()
+                            for a in range(max(i - reach, 0), min(i + reach + 1, nx))
+                            for b in range(max(j - reach, 0), min(j + reach + 1, ny))
+                            if not wall[a, b])
+                if not meets or line_length[i, j] >= min_length:
+                    expected[t + 1:] = True
+            np.testing.assert_array_equal(out[i, j], expected, err_msg=f'stack {i},{j}')
+    assert carried == (out != busy).any(axis=2).sum()

@@ -1,5 +1,7 @@
 """End to end on simulated buildings with ground truth (issue 2's acceptance cases)."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from sklearn.metrics import adjusted_rand_score
@@ -67,6 +69,38 @@ def test_office_scanned_by_a_robot_lidar_with_a_narrow_field_of_view():
     assert n_true == 4
     assert seg.n_rooms == 4
     assert ari >= 0.85
+
+
+DATA = Path(__file__).resolve().parents[2] / 'shared' / 'data'
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not (DATA / 'ipa_room_segmentation').is_dir(),
+                    reason='shared data not present')
+def test_a_library_scanned_by_a_robot_lidar_keeps_its_thin_walls():
+    # the ipa NLB map (56 rooms along a ring corridor, walls one or two pixels thick),
+    # extruded and scanned by a -25..15 deg lidar at 0.8 m. Such a lidar hits the far face of
+    # a thin wall at every height it reaches; those hits beside the wall's top looked like the
+    # ceiling it meets, and the walls between rooms were not carried up. With the line length
+    # (open_wall_min_length) 11 of the 56 rooms come out wrong on this draw, 15 without
+    # (bench/scanners.py: 11 against 15 on the suite's draw)
+    from room_segmentation.evaluation.metrics import evaluate_points
+    from room_segmentation.simulation.maps import ExtrusionParams, extrude_map
+
+    folder = DATA / 'ipa_room_segmentation' / 'test_maps'
+    params = ExtrusionParams(area_per_scanner=8.0, length_per_scanner=4.0, scanner_height=0.8)
+    scan = extrude_map(folder / 'NLB.png', folder / 'NLB_gt_segmentation.png', 'ipa', seed=0,
+                       params=params,
+                       scanner=ScannerModel(min_elevation_deg=-25.0, max_elevation_deg=15.0))
+    errors = {}
+    for length in (2.5, 0.0):
+        seg = segment_rooms(scan.points, SegmentationParams(open_wall_min_length=length))
+        m = evaluate_points(scan.points, seg.labels, scan.gt_raster, scan.origin,
+                            scan.resolution, gt_labels=scan.gt_labels)
+        assert m.n_gt_rooms == 56
+        errors[length] = m.room_errors
+    assert errors[2.5] <= 12
+    assert errors[0.0] >= errors[2.5] + 3
 
 
 @pytest.mark.slow

@@ -102,7 +102,7 @@ def longest_runs(busy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def extend_open_wall_tops(busy: np.ndarray, min_run: int, min_share: float = 0.0,
-                          reach: int = 2) -> tuple[np.ndarray, int]:
+                          reach: int = 2, min_length: int = 0) -> tuple[np.ndarray, int]:
     """Carry walls whose tops were never scanned up to the top of the grid.
 
     The paper's scans come from terrestrial scanners that see every wall up to the ceiling. A
@@ -121,6 +121,15 @@ def extend_open_wall_tops(busy: np.ndarray, min_run: int, min_share: float = 0.0
     therefore carried up only when at least ``min_share`` of the wall stacks have open tops,
     so a well-observed scan is left exactly as it is.
 
+    Once that gate is open (a narrow-field scan), a wall need not have an open top to be carried
+    up: its top only has to be uncovered, when it belongs to a line of wall stacks at least
+    ``min_length`` long. Such a lidar hits the far face of a thin wall, and the edges of a door,
+    at every height it reaches, and those few stacks beside the wall's top look like the
+    ceiling it meets, so the partition between two rooms stays uncarried while the ceiling
+    above it was never scanned. A wall that does meet a scanned ceiling loses nothing when
+    carried up; a cupboard or a shelf in the middle of a room is a short line, and it is still
+    carried up only when its top is open.
+
     Parameters
     ----------
     busy : (nx, ny, nz) bool ndarray
@@ -131,6 +140,9 @@ def extend_open_wall_tops(busy: np.ndarray, min_run: int, min_share: float = 0.0
         Least share of the wall stacks with open tops for any to be carried up.
     reach : int
         Half-width [cells] of the square searched for the ceiling a wall meets.
+    min_length : int
+        Shortest line of wall stacks [cells] carried up with an uncovered top once the gate is
+        open (:func:`wall_line_lengths`); 0 = only open tops are carried.
 
     Returns
     -------
@@ -154,9 +166,50 @@ def extend_open_wall_tops(busy: np.ndarray, min_run: int, min_share: float = 0.0
         if other.any():
             near = ndimage.maximum_filter(other, size=2 * reach + 1, mode='constant')
             meets |= near & (np.abs(top - z) <= 1)
-    open_top = wall & ~covered & ~meets & (top < nz - 1)
+    uncovered = wall & ~covered & (top < nz - 1)
+    open_top = uncovered & ~meets
     carried = int(open_top.sum())
     if carried == 0 or carried < min_share * int(wall.sum()):
         return busy, 0
+    if min_length > 0:
+        line, length = wall_line_lengths(wall)
+        open_top |= uncovered & (length[line] >= min_length)
+        carried = int(open_top.sum())
     above = np.arange(nz, dtype=np.int32)[None, None, :] > top[:, :, None]
     return busy | (open_top[:, :, None] & above), carried
+
+
+def wall_line_lengths(wall: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The 8-connected lines of wall stacks and the length of each along its main axis.
+
+    The length of a line is that of a uniform bar with the same spread along its principal
+    axis, ``sqrt(12 * lambda_max)`` plus one cell, where ``lambda_max`` is the largest
+    eigenvalue of the covariance of its cell centres. A row of ``n`` cells measures
+    ``sqrt(n**2 - 1) + 1`` (1 for one cell, 14.96 for 14), and a digital line at any angle
+    about the distance between its end cells plus one (walls at any angle, no Manhattan
+    assumption).
+
+    Parameters
+    ----------
+    wall : (nx, ny) bool ndarray
+
+    Returns
+    -------
+    line : (nx, ny) int32 ndarray
+        1-based line per wall stack, 0 elsewhere.
+    length : (L + 1,) float64 ndarray [cells]
+        Length of each line; ``length[0]`` = 0.
+    """
+    line, n = ndimage.label(wall, structure=np.ones((3, 3), dtype=bool))
+    ii, jj = np.nonzero(line)
+    lab = line[ii, jj]
+    count = np.maximum(np.bincount(lab, minlength=n + 1), 1).astype(np.float64)
+    di = ii - (np.bincount(lab, ii, n + 1) / count)[lab]
+    dj = jj - (np.bincount(lab, jj, n + 1) / count)[lab]
+    sii = np.bincount(lab, di * di, n + 1) / count
+    sjj = np.bincount(lab, dj * dj, n + 1) / count
+    sij = np.bincount(lab, di * dj, n + 1) / count
+    lam = 0.5 * (sii + sjj) + np.sqrt((0.5 * (sii - sjj)) ** 2 + sij ** 2)
+    length = np.sqrt(12.0 * lam) + 1.0
+    length[0] = 0.0
+    return line.astype(np.int32), length

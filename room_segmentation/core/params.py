@@ -97,6 +97,7 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     'morphology_max_run': Interval(int, 0, None),
     'open_wall_min_height': Interval(float, 0.0, None),
     'open_wall_min_share': Interval(float, 0.0, 1.0),
+    'open_wall_min_length': Interval(float, 0.0, None),
     # 3.1 dominant directions (Mixture of Manhattan Frames)
     'normal_radius': Interval(float, 0.0, 10.0, closed_low=False),
     'normal_max_nn': Interval(int, 3, 200),
@@ -218,6 +219,10 @@ class SegmentationParams:
     open_wall_min_share: float = 0.1
     """Walls are carried up only when at least this share of the wall stacks have open tops (a
     narrow-field scan; a terrestrial scan has about 1 %)."""
+    open_wall_min_length: float = 2.5
+    """Once walls are carried up, a line of wall stacks at least this long [m] is carried up
+    wherever its top is uncovered, even next to a few stray points at its top's height (the far
+    face of a thin wall); 0 = only open tops (not in the paper)."""
 
     # --- §3.1 dominant directions (Mixture of Manhattan Frames, ref. [13]) -------------------
     normal_radius: float = 0.5

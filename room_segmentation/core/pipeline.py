@@ -258,7 +258,8 @@ def busy_voxels(occupied: np.ndarray, params: SegmentationParams,
     if params.open_wall_min_height > 0:
         busy, carried = free_space.extend_open_wall_tops(
             busy, max(1, int(round(params.open_wall_min_height / params.voxel_size))),
-            params.open_wall_min_share)
+            params.open_wall_min_share,
+            min_length=int(round(params.open_wall_min_length / params.voxel_size)))
         if carried and progress is not None:
             progress(f'{carried} wall stacks have open tops (a narrow-field scan): carried '
                      f'up to the top of the grid')
