@@ -41,6 +41,59 @@ from room_segmentation.core import directions, interior, voxel_grid
 from room_segmentation.core.pipeline import _occupancy, busy_voxels
 
 
+def whole_cloud_busy(points: np.ndarray, params) -> tuple[np.ndarray, np.ndarray]:
+    """(points kept, busy voxels) of one cloud as the pipeline makes them before the interior.
+
+    The finite points of the main body, their occupancy without uniform noise, the vertical
+    morphology and the open wall tops (``pipeline.busy_voxels``); the whole cloud: no storey
+    is cut out.
+    """
+    pts, _ = voxel_grid.finite_points(points)
+    pts = pts[voxel_grid.main_body(pts, params.outlier_gap, params.outlier_min_fraction)]
+    grid = voxel_grid.make_grid(pts, params.voxel_size, params.max_voxels, params.grid_phase)
+    occupied = _occupancy(grid, pts, voxel_grid.voxel_indices(grid, pts), params, None)
+    return pts, busy_voxels(occupied, params)
+
+
+def cloud_makers(case, suite: str, names: list[str], setups: list[str]) -> list[tuple]:
+    """(label, make) per cloud of a case: as scanned, each named perturbation, each setup.
+
+    ``make()`` returns the (N, 3) float64 cloud [m]; the perturbations are those of
+    ``bench/robustness.py`` (seed 0), the setups those of ``bench/scanners.py``, each upright
+    and on its side.
+    """
+    points = case.load().points.astype(np.float64)
+    clouds = [('as scanned', lambda p=points: p)]
+    clouds += [(n, lambda n=n, p=points: PERTURBATIONS[n](p, np.random.default_rng(0))[0])
+               for n in names]
+    scan = _synthetic_scan if suite == 'synthetic' else _map_scan
+    for key in setups:
+        def scanned(key=key, scan=scan, load=case.load):
+            return scan(load, SETUPS[key][1])[0].astype(np.float64)
+        clouds += [(SETUPS[key][0], scanned),
+                   (f'{SETUPS[key][0]}, on its side', lambda f=scanned: f()[:, [0, 2, 1]])]
+    return clouds
+
+
+def chosen_clouds(ap: argparse.ArgumentParser, args: argparse.Namespace) -> tuple[list, list]:
+    """(perturbation names, setup keys) of ``--perturb`` and ``--setups``."""
+    names = [n for n in PERTURBATIONS
+             if any(t == 'all' or t in n for t in args.perturb) and n != 'as scanned']
+    setups = [k for k in args.setups.split(',') if k]
+    for key in setups:
+        if key not in SETUPS:
+            ap.error(f'unknown setup {key!r}; choose from {", ".join(SETUPS)}')
+    return names, setups
+
+
+def add_cloud_arguments(ap: argparse.ArgumentParser) -> None:
+    """``--perturb`` (repeatable) and ``--setups``."""
+    ap.add_argument('--perturb', action='append', default=[], metavar='TEXT',
+                    help='the perturbations of bench/robustness.py whose name holds TEXT '
+                    '(all: every one); repeatable')
+    ap.add_argument('--setups', default='', help='comma-separated bench/scanners.py setups')
+
+
 def gate_shares(points: np.ndarray, params) -> tuple[float, ...]:
     """The lifted share, the up-axis shares and the empty share inside the walls of one cloud.
 
@@ -48,11 +101,7 @@ def gate_shares(points: np.ndarray, params) -> tuple[float, ...]:
     facing z, larger of those facing x and y, share of the enclosed stacks that are empty).
     """
     s = params.voxel_size
-    pts, _ = voxel_grid.finite_points(points)
-    pts = pts[voxel_grid.main_body(pts, params.outlier_gap, params.outlier_min_fraction)]
-    grid = voxel_grid.make_grid(pts, s, params.max_voxels, params.grid_phase)
-    occupied = _occupancy(grid, pts, voxel_grid.voxel_indices(grid, pts), params, None)
-    busy = busy_voxels(occupied, params)   # the whole cloud: no storey is cut out
+    pts, busy = whole_cloud_busy(points, params)
     found = interior._missing_floor(busy, max(1, int(round(params.missing_floor_min_height / s))),
                                     max(1, int(round(params.missing_floor_reach / s))))
     lifted = float('nan') if found is None else float(found[2])
@@ -75,35 +124,17 @@ def gate_shares(points: np.ndarray, params) -> tuple[float, ...]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     add_case_arguments(ap, 'synthetic', None)
-    ap.add_argument('--perturb', action='append', default=[], metavar='TEXT',
-                    help='the perturbations of bench/robustness.py whose name holds TEXT '
-                    '(all: every one); repeatable')
-    ap.add_argument('--setups', default='', help='comma-separated bench/scanners.py setups')
+    add_cloud_arguments(ap)
     ap.add_argument('--summary', action='store_true', help='print the ranges per condition only')
     ap.add_argument('--points', type=int, default=None,
                     help='points per synthetic scan (default: 300 000, as in the suite)')
     args = ap.parse_args(argv)
     params, cases = chosen_cases(ap, args, **({} if args.points is None
                                               else {'n_points': args.points}))
-    names = [n for n in PERTURBATIONS
-             if any(t == 'all' or t in n for t in args.perturb) and n != 'as scanned']
-    setups = [k for k in args.setups.split(',') if k]
-    for key in setups:
-        if key not in SETUPS:
-            ap.error(f'unknown setup {key!r}; choose from {", ".join(SETUPS)}')
+    names, setups = chosen_clouds(ap, args)
     rows: list[tuple[str, str, tuple[float, ...]]] = []
     for case in cases:
-        points = case.load().points.astype(np.float64)
-        clouds = [('as scanned', lambda p=points: p)]
-        clouds += [(n, lambda n=n, p=points: PERTURBATIONS[n](p, np.random.default_rng(0))[0])
-                   for n in names]
-        scan = _synthetic_scan if args.suite == 'synthetic' else _map_scan
-        for key in setups:
-            def scanned(key=key, scan=scan, load=case.load):
-                return scan(load, SETUPS[key][1])[0].astype(np.float64)
-            clouds += [(SETUPS[key][0], scanned),
-                       (f'{SETUPS[key][0]}, on its side', lambda f=scanned: f()[:, [0, 2, 1]])]
-        for label, make in clouds:
+        for label, make in cloud_makers(case, args.suite, names, setups):
             shares = gate_shares(make(), params)
             rows.append((case.name, label, shares))
             if not args.summary:
