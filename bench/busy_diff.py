@@ -49,8 +49,8 @@ def main(argv: list[str] | None = None) -> int:
         for label, make in cloud_makers(case, args.suite, names, setups):
             cloud = make()
             try:
-                _, busy = whole_cloud_busy(cloud, params)
-                _, changed = whole_cloud_busy(cloud, other)
+                busy = whole_cloud_busy(cloud, params)[3]
+                changed = whole_cloud_busy(cloud, other)[3]
             except ValueError as err:           # e.g. an empty main body
                 print(f'| {case.name} | {label} | error: {err} | | |')
                 continue

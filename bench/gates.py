@@ -15,9 +15,10 @@ share measured on the cloud:
   are empty (``interior._floor_inside_walls``, the same busy voxels, dom1 of the cloud); a
   floor is laid inside the walls when it reaches ``walls_only_min_share`` (0.5) and the z
   share of the normals (below) is under 0.12;
-* the up axis (docs/method.md, "Up axis"): the shares of the surface normals within 20 deg of
-  z and of x or y (``directions.up_axis_shares``), and the shares in the largest plane facing
-  z and x or y (``directions.largest_planes``), as ``up_axis_warning`` reads them; a warning
+* the up axis (docs/method.md, "Up axis"): of the normals in a busy voxel left after the
+  uniform noise (as the pipeline reads them), the shares within 20 deg of z and of x or y
+  (``directions.up_axis_shares``), and the shares in the largest plane facing z and x or y
+  (``directions.largest_planes``), as ``up_axis_warning`` reads them; a warning
   is given when the z share is under 0.6 of the larger other one, or the largest plane facing
   z under 0.8 of the largest facing x or y, or the z share under 0.12.
 
@@ -31,6 +32,7 @@ parameters (``--param`` as in the other scripts).
 from __future__ import annotations
 
 import argparse
+from functools import partial
 
 from _cases import add_case_arguments, chosen_cases
 import numpy as np
@@ -41,8 +43,8 @@ from room_segmentation.core import directions, interior, voxel_grid
 from room_segmentation.core.pipeline import _occupancy, busy_voxels
 
 
-def whole_cloud_busy(points: np.ndarray, params) -> tuple[np.ndarray, np.ndarray]:
-    """(points kept, busy voxels) of one cloud as the pipeline makes them before the interior.
+def whole_cloud_busy(points: np.ndarray, params) -> tuple:
+    """(points kept, grid, occupied, busy) of one cloud as the pipeline makes them.
 
     The finite points of the main body, their occupancy without uniform noise, the vertical
     morphology and the open wall tops (``pipeline.busy_voxels``); the whole cloud: no storey
@@ -52,7 +54,7 @@ def whole_cloud_busy(points: np.ndarray, params) -> tuple[np.ndarray, np.ndarray
     pts = pts[voxel_grid.main_body(pts, params.outlier_gap, params.outlier_min_fraction)]
     grid = voxel_grid.make_grid(pts, params.voxel_size, params.max_voxels, params.grid_phase)
     occupied = _occupancy(grid, pts, voxel_grid.voxel_indices(grid, pts), params, None)
-    return pts, busy_voxels(occupied, params)
+    return pts, grid, occupied, busy_voxels(occupied, params)
 
 
 def cloud_makers(case, suite: str, names: list[str], setups: list[str]) -> list[tuple]:
@@ -101,7 +103,7 @@ def gate_shares(points: np.ndarray, params) -> tuple[float, ...]:
     facing z, larger of those facing x and y, share of the enclosed stacks that are empty).
     """
     s = params.voxel_size
-    pts, busy = whole_cloud_busy(points, params)
+    pts, grid, occupied, busy = whole_cloud_busy(points, params)
     found = interior._missing_floor(busy, max(1, int(round(params.missing_floor_min_height / s))),
                                     max(1, int(round(params.missing_floor_reach / s))))
     lifted = float('nan') if found is None else float(found[2])
@@ -115,8 +117,10 @@ def gate_shares(points: np.ndarray, params) -> tuple[float, ...]:
         max(1, int(round(params.missing_floor_reach / s))), dom[0],
         max(1, int(round(interior.WALL_MAX_GAP / s))))
     empty = float('nan') if inside is None else float(inside[2])
-    share = directions.up_axis_shares(normals)
-    planes = directions.largest_planes(normals, positions)
+    surface, where = directions.surface_normals(            # as the pipeline reads them
+        normals, positions, partial(voxel_grid.occupied_at, grid, occupied))
+    share = directions.up_axis_shares(surface)
+    planes = directions.largest_planes(surface, where)
     return (lifted, float(share[2]), float(share[:2].max()), float(planes[2]),
             float(planes[:2].max()), empty)
 

@@ -307,3 +307,64 @@ def test_walls_alone_facing_neither_x_nor_y_are_warned():
     assert message is not None and message.startswith('few surfaces face up')
     assert 'no floor and no ceiling' in message
     assert check_up_axis(points, SegmentationParams()) is None
+
+
+def _band_of_walls(rng, lx=30.0, ly=20.0, n=200_000):
+    """Points on the four walls of an lx x ly building and a dividing wall, 0.1-2.0 m up."""
+    ends = np.array([[(0, 0), (lx, 0)], [(lx, 0), (lx, ly)], [(lx, ly), (0, ly)],
+                     [(0, ly), (0, 0)], [(lx / 2, 0), (lx / 2, ly)]], dtype=np.float64)
+    length = np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1)
+    k = rng.choice(len(ends), n, p=length / length.sum())
+    xy = ends[k, 0] + (ends[k, 1] - ends[k, 0]) * rng.random(n)[:, None]
+    return np.column_stack([xy, rng.uniform(0.1, 2.0, n)])
+
+
+def test_the_up_share_reads_the_normals_on_sampled_surfaces_only():
+    # a band of walls with 5 % uniform random points in its box: a noise point has too few
+    # neighbours for a plane, and its normal (open3d's default when the fit fails: z) lifts
+    # the share of normals facing up. directions_and_up_share reads only the normals in busy
+    # voxels left after the noise filter (pipeline.voxelize), as the walls-alone gate needs
+    from functools import partial
+
+    from room_segmentation.core import pipeline, voxel_grid
+    from room_segmentation.core.directions import (
+        UP_MIN_SHARE,
+        directions_and_up_share,
+        up_axis_shares,
+    )
+
+    rng = np.random.default_rng(0)
+    band = _band_of_walls(rng)
+    lo, hi = band.min(axis=0), band.max(axis=0)
+    cloud = np.vstack([band, lo + rng.random((len(band) // 20, 3)) * (hi - lo)])
+    params = SegmentationParams()
+    pts, _, grid, _, occupied = pipeline.voxelize(cloud, params)
+    on_surface = partial(voxel_grid.occupied_at, grid, occupied)
+    dom, share = directions_and_up_share(pts, params, np.random.default_rng(1),
+                                         on_surface=on_surface)
+    dom_all, share_all = directions_and_up_share(pts, params, np.random.default_rng(1))
+    normals = estimate_normals(pts, params.normal_radius, params.normal_max_nn,
+                               params.direction_max_samples)
+    assert share_all == pytest.approx(up_axis_shares(normals)[2])
+    assert share < 0.02 < share_all - 0.03          # the clean band has no normal facing up
+    assert share < UP_MIN_SHARE
+    np.testing.assert_array_equal(dom, dom_all)     # dom1 and dom2 read every normal
+    for d in dom:                                    # along the walls, x and y
+        assert min(axis_angle_deg(yaw_deg(d), 0.0), axis_angle_deg(yaw_deg(d), 90.0)) < 2.0
+    # a clean cloud loses no normal to the filter
+    pts, _, grid, _, occupied = pipeline.voxelize(band, params)
+    _, clean = directions_and_up_share(pts, params, np.random.default_rng(1),
+                                       on_surface=partial(voxel_grid.occupied_at, grid, occupied))
+    assert clean < UP_MIN_SHARE
+    _, clean_all = directions_and_up_share(pts, params, np.random.default_rng(1))
+    assert clean == pytest.approx(clean_all)
+
+
+def test_occupied_at_reads_the_voxel_of_each_point():
+    from room_segmentation.core.voxel_grid import VoxelGrid, occupied_at
+
+    grid = VoxelGrid(np.array([1.0, -2.0, 0.5]), 0.5, (4, 3, 2))
+    occupied = np.zeros(grid.shape, dtype=bool)
+    occupied[2, 1, 1] = True
+    points = np.array([[2.1, -1.4, 1.2], [2.4, -1.1, 1.4], [1.1, -1.9, 0.6], [2.1, -1.4, 0.9]])
+    np.testing.assert_array_equal(occupied_at(grid, occupied, points), [True, True, False, False])

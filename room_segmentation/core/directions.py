@@ -459,9 +459,22 @@ def estimate_dominant_directions(points: np.ndarray, params, rng: np.random.Gene
 
 
 def directions_and_up_share(points: np.ndarray, params, rng: np.random.Generator,
-                            warn: Callable[[str], None] | None = None
+                            warn: Callable[[str], None] | None = None,
+                            on_surface: Callable[[np.ndarray], np.ndarray] | None = None
                             ) -> tuple[np.ndarray, float]:
     """:func:`estimate_dominant_directions`, and the share of the normals that face up.
+
+    Parameters
+    ----------
+    points, params, rng, warn
+        As for :func:`estimate_dominant_directions`.
+    on_surface : callable, optional
+        ``(M, 3) positions [m] -> (M,) bool``: whether a normal lies on a sampled surface
+        (``pipeline.voxelize``: in a busy voxel left after the uniform noise). The up share
+        and the warning read only those normals: the normal of a noise point in mid-air, fitted
+        to a handful of scattered neighbours, points anywhere, and 5 % of uniform points
+        lifted the up share of a band of walls from 0.00 to 0.16. dom1 and dom2 read every
+        normal, as before.
 
     Returns
     -------
@@ -473,12 +486,23 @@ def directions_and_up_share(points: np.ndarray, params, rng: np.random.Generator
     """
     normals, positions = estimate_normals(points, params.normal_radius, params.normal_max_nn,
                                           params.direction_max_samples, with_positions=True)
-    up_share = float(up_axis_shares(normals)[2]) if len(normals) else 0.0
+    surface, where = surface_normals(normals, positions, on_surface)
+    up_share = float(up_axis_shares(surface)[2]) if len(surface) else 0.0
     if warn is not None:
-        message = up_axis_warning(normals, positions)
+        message = up_axis_warning(surface, where)
         if message is not None:
             warn(message)
     return _directions_of_normals(normals, params, rng), up_share
+
+
+def surface_normals(normals: np.ndarray, positions: np.ndarray,
+                    on_surface: Callable[[np.ndarray], np.ndarray] | None
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """The normals (M', 3) and positions (M', 3) [m] that ``on_surface`` keeps (all if None)."""
+    if on_surface is None or len(normals) == 0:
+        return normals, positions
+    keep = np.asarray(on_surface(positions), dtype=bool)
+    return normals[keep], positions[keep]
 
 
 def _directions_of_normals(normals: np.ndarray, params, rng: np.random.Generator) -> np.ndarray:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from contextlib import contextmanager
 import dataclasses
+from functools import partial
 import os
 import threading
 import time
@@ -113,8 +114,9 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
 
     with prof.stage('dominant_directions'):
         warnings: list[str] = []
-        dom, up_share = directions.directions_and_up_share(pts, params, rng,
-                                                           warn=warnings.append)
+        dom, up_share = directions.directions_and_up_share(
+            pts, params, rng, warn=warnings.append,
+            on_surface=partial(voxel_grid.occupied_at, grid, occupied))
 
     with prof.stage('interior'):
         busy = lay_floors(busy, dom[0], up_share, params, progress)

@@ -323,6 +323,23 @@ def voxel_indices(grid: VoxelGrid, points: np.ndarray) -> np.ndarray:
     return cell_keys(points, grid.origin, grid.voxel_size, grid.shape)
 
 
+def occupied_at(grid: VoxelGrid, occupied: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Whether the voxel of each point is busy.
+
+    Parameters
+    ----------
+    grid : VoxelGrid
+    occupied : (nx, ny, nz) bool ndarray
+    points : (M, 3) float ndarray [m]
+        Points inside the grid's bounding box (those outside take the nearest voxel).
+
+    Returns
+    -------
+    (M,) bool ndarray
+    """
+    return occupied.ravel()[voxel_indices(grid, points)]
+
+
 def occupancy(grid: VoxelGrid, point_voxel: np.ndarray) -> np.ndarray:
     """Busy voxels: those holding at least one point (§3.1).
 
