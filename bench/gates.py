@@ -40,7 +40,7 @@ from robustness import PERTURBATIONS
 from scanners import SETUPS, _map_scan, _synthetic_scan
 
 from room_segmentation.core import directions, interior, voxel_grid
-from room_segmentation.core.pipeline import _occupancy, busy_voxels
+from room_segmentation.core.pipeline import _occupancy, busy_voxels, floor_step_voxels
 
 
 def whole_cloud_busy(points: np.ndarray, params) -> tuple:
@@ -102,20 +102,16 @@ def gate_shares(points: np.ndarray, params) -> tuple[float, ...]:
     Returns (lifted share, z share, larger of the x and y shares, share in the largest plane
     facing z, larger of those facing x and y, share of the enclosed stacks that are empty).
     """
-    s = params.voxel_size
     pts, grid, occupied, busy = whole_cloud_busy(points, params)
-    found = interior._missing_floor(busy, max(1, int(round(params.missing_floor_min_height / s))),
-                                    max(1, int(round(params.missing_floor_reach / s))))
+    height, reach, max_gap = floor_step_voxels(params)
+    found = interior._missing_floor(busy, height, reach)
     lifted = float('nan') if found is None else float(found[2])
     normals, positions = directions.estimate_normals(
         pts, params.normal_radius, params.normal_max_nn, params.direction_max_samples,
         with_positions=True)
     dom = directions._directions_of_normals(normals, params,
                                             np.random.default_rng(params.random_seed))
-    inside = interior._floor_inside_walls(
-        busy, max(1, int(round(params.missing_floor_min_height / s))),
-        max(1, int(round(params.missing_floor_reach / s))), dom[0],
-        max(1, int(round(interior.WALL_MAX_GAP / s))))
+    inside = interior._floor_inside_walls(busy, height, reach, dom[0], max_gap)
     empty = float('nan') if inside is None else float(inside[2])
     surface, where = directions.surface_normals(            # as the pipeline reads them
         normals, positions, partial(voxel_grid.occupied_at, grid, occupied))

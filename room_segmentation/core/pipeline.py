@@ -268,6 +268,17 @@ def busy_voxels(occupied: np.ndarray, params: SegmentationParams,
     return busy
 
 
+def floor_step_voxels(params: SegmentationParams) -> tuple[int, int, int]:
+    """(wall height, reach, wall gap) [voxels] of the floor steps (:func:`lay_floors`).
+
+    ``missing_floor_min_height``, ``missing_floor_reach`` and ``interior.WALL_MAX_GAP`` in
+    voxels, at least one each.
+    """
+    s = params.voxel_size
+    return tuple(max(1, int(round(v / s))) for v in (
+        params.missing_floor_min_height, params.missing_floor_reach, interior.WALL_MAX_GAP))
+
+
 def lay_floors(busy: np.ndarray, dom1: np.ndarray, up_share: float, params: SegmentationParams,
                progress: Callable[[str], None] | None = None) -> np.ndarray:
     """The floor Eq. (1) of §3.1 needs where the cloud left it out (not in the paper).
@@ -297,14 +308,11 @@ def lay_floors(busy: np.ndarray, dom1: np.ndarray, up_share: float, params: Segm
     """
     if params.missing_floor_min_height <= 0:
         return busy
-    s = params.voxel_size
-    height = max(1, int(round(params.missing_floor_min_height / s)))
-    reach = max(1, int(round(params.missing_floor_reach / s)))
+    height, reach, max_gap = floor_step_voxels(params)
     steps = []
     if up_share < directions.UP_MIN_SHARE:
         steps.append((lambda b: interior.lay_floor_inside_walls(
-            b, height, dom1, params.walls_only_min_share, reach,
-            max_gap=max(1, int(round(interior.WALL_MAX_GAP / s)))),
+            b, height, dom1, params.walls_only_min_share, reach, max_gap=max_gap),
             'stacks inside the walls have no floor and most are empty (a cloud of walls '
             'alone): a floor is laid at the foot of the nearest wall'))
     steps.append((lambda b: interior.lay_missing_floor(b, height, params.missing_floor_min_share,
