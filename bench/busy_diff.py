@@ -49,8 +49,8 @@ def main(argv: list[str] | None = None) -> int:
         for label, make in cloud_makers(case, args.suite, names, setups):
             cloud = make()
             try:
-                busy = whole_cloud_busy(cloud, params)[3]
-                changed = whole_cloud_busy(cloud, other)[3]
+                busy = whole_cloud_busy(cloud, params).busy
+                changed = whole_cloud_busy(cloud, other).busy
             except ValueError as err:           # e.g. an empty main body
                 print(f'| {case.name} | {label} | error: {err} | | |')
                 continue

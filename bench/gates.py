@@ -14,7 +14,8 @@ share measured on the cloud:
 * walls alone (docs/method.md, "Walls alone"): the share of the stacks the walls enclose that
   are empty (``interior._floor_inside_walls``, the same busy voxels, dom1 of the cloud); a
   floor is laid inside the walls when it reaches ``walls_only_min_share`` (0.5) and the z
-  share of the normals (below) is under 0.12;
+  share of the normals (below) is under 0.12 (the summary's last column counts the clouds on
+  which ``pipeline.lay_floors`` laid it);
 * the up axis (docs/method.md, "Up axis"): of the normals in a busy voxel left after the
   uniform noise (as the pipeline reads them), the shares within 20 deg of z and of x or y
   (``directions.up_axis_shares``), and the shares in the largest plane facing z and x or y
@@ -33,28 +34,40 @@ from __future__ import annotations
 
 import argparse
 from functools import partial
+from typing import NamedTuple
 
 from _cases import add_case_arguments, chosen_cases
 import numpy as np
 from robustness import PERTURBATIONS
 from scanners import SETUPS, _map_scan, _synthetic_scan
 
-from room_segmentation.core import directions, interior, voxel_grid
-from room_segmentation.core.pipeline import _occupancy, busy_voxels, floor_step_voxels
+from room_segmentation.core import VoxelGrid, directions, interior, voxel_grid
+from room_segmentation.core.pipeline import (
+    busy_voxels,
+    floor_step_voxels,
+    lay_floors,
+    whole_cloud_occupancy,
+)
 
 
-def whole_cloud_busy(points: np.ndarray, params) -> tuple:
-    """(points kept, grid, occupied, busy) of one cloud as the pipeline makes them.
+class WholeCloudBusy(NamedTuple):
+    """A whole cloud's kept points, grid, occupancy and busy voxels (``whole_cloud_busy``)."""
 
-    The finite points of the main body, their occupancy without uniform noise, the vertical
-    morphology and the open wall tops (``pipeline.busy_voxels``); the whole cloud: no storey
-    is cut out.
+    points: np.ndarray
+    grid: VoxelGrid
+    occupied: np.ndarray
+    busy: np.ndarray
+
+
+def whole_cloud_busy(points: np.ndarray, params) -> WholeCloudBusy:
+    """The points kept, grid, occupancy and busy voxels of one cloud as the pipeline makes them.
+
+    ``pipeline.whole_cloud_occupancy`` (the finite points of the main body, their occupancy
+    without uniform noise), then the vertical morphology and the open wall tops
+    (``pipeline.busy_voxels``); the whole cloud: no storey is cut out.
     """
-    pts, _ = voxel_grid.finite_points(points)
-    pts = pts[voxel_grid.main_body(pts, params.outlier_gap, params.outlier_min_fraction)]
-    grid = voxel_grid.make_grid(pts, params.voxel_size, params.max_voxels, params.grid_phase)
-    occupied = _occupancy(grid, pts, voxel_grid.voxel_indices(grid, pts), params, None)
-    return pts, grid, occupied, busy_voxels(occupied, params)
+    cloud = whole_cloud_occupancy(points, params)
+    return WholeCloudBusy(*cloud, busy_voxels(cloud.occupied, params))
 
 
 def cloud_makers(case, suite: str, names: list[str], setups: list[str]) -> list[tuple]:
@@ -100,7 +113,8 @@ def gate_shares(points: np.ndarray, params) -> tuple[float, ...]:
     """The lifted share, the up-axis shares and the empty share inside the walls of one cloud.
 
     Returns (lifted share, z share, larger of the x and y shares, share in the largest plane
-    facing z, larger of those facing x and y, share of the enclosed stacks that are empty).
+    facing z, larger of those facing x and y, share of the enclosed stacks that are empty,
+    stacks given a floor inside the walls by ``pipeline.lay_floors``).
     """
     pts, grid, occupied, busy = whole_cloud_busy(points, params)
     height, reach, max_gap = floor_step_voxels(params)
@@ -117,8 +131,9 @@ def gate_shares(points: np.ndarray, params) -> tuple[float, ...]:
         normals, positions, partial(voxel_grid.occupied_at, grid, occupied))
     share = directions.up_axis_shares(surface)
     planes = directions.largest_planes(surface, where)
+    laid = lay_floors(busy, dom[0], float(share[2]), params).inside_walls
     return (lifted, float(share[2]), float(share[:2].max()), float(planes[2]),
-            float(planes[:2].max()), empty)
+            float(planes[:2].max()), empty, float(laid))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -157,8 +172,7 @@ def main(argv: list[str] | None = None) -> int:
                           | (plane < directions.PLANE_MIN_RATIO)
                           | (got[:, 1] < directions.UP_MIN_SHARE)).sum())
             lifted = f'{np.nanmin(got[:, 0]):.3f}-{np.nanmax(got[:, 0]):.3f}'
-            inside = ((got[:, 1] < directions.UP_MIN_SHARE)
-                      & (np.nan_to_num(got[:, 5]) >= params.walls_only_min_share))
+            inside = got[:, 6] > 0
             print(f'| {label} | {len(got)} | {lifted} '
                   f'| {got[:, 1].min():.2f}-{got[:, 1].max():.2f} '
                   f'| {got[:, 2].min():.2f}-{got[:, 2].max():.2f} '

@@ -7,7 +7,6 @@ import pytest
 from room_segmentation.core import SegmentationParams
 from room_segmentation.core.directions import (
     YAW_STEP_DEG,
-    check_up_axis,
     dominant_directions,
     estimate_dominant_directions,
     estimate_normals,
@@ -17,6 +16,7 @@ from room_segmentation.core.directions import (
     spherical_axis_kmeans,
     up_axis_warning,
 )
+from room_segmentation.core.pipeline import check_up_axis
 
 
 def yaw_deg(v):
@@ -319,6 +319,14 @@ def _band_of_walls(rng, lx=30.0, ly=20.0, n=200_000):
     return np.column_stack([xy, rng.uniform(0.1, 2.0, n)])
 
 
+def _noisy_band_of_walls():
+    """(band, band with 5 % uniform random points in its bounding box), seeded."""
+    rng = np.random.default_rng(0)
+    band = _band_of_walls(rng)
+    lo, hi = band.min(axis=0), band.max(axis=0)
+    return band, np.vstack([band, lo + rng.random((len(band) // 20, 3)) * (hi - lo)])
+
+
 def test_the_up_share_reads_the_normals_on_sampled_surfaces_only():
     # a band of walls with 5 % uniform random points in its box: a noise point has too few
     # neighbours for a plane, and its normal (open3d's default when the fit fails: z) lifts
@@ -333,10 +341,7 @@ def test_the_up_share_reads_the_normals_on_sampled_surfaces_only():
         up_axis_shares,
     )
 
-    rng = np.random.default_rng(0)
-    band = _band_of_walls(rng)
-    lo, hi = band.min(axis=0), band.max(axis=0)
-    cloud = np.vstack([band, lo + rng.random((len(band) // 20, 3)) * (hi - lo)])
+    band, cloud = _noisy_band_of_walls()
     params = SegmentationParams()
     pts, _, grid, _, occupied = pipeline.voxelize(cloud, params)
     on_surface = partial(voxel_grid.occupied_at, grid, occupied)
@@ -358,6 +363,32 @@ def test_the_up_share_reads_the_normals_on_sampled_surfaces_only():
     assert clean < UP_MIN_SHARE
     _, clean_all = directions_and_up_share(pts, params, np.random.default_rng(1))
     assert clean == pytest.approx(clean_all)
+
+
+def test_a_refused_clouds_hint_reads_the_normals_the_pipeline_warns_on():
+    # check_up_axis (the hint the node adds to a refused cloud) and the pipeline's warning
+    # read the same normals: those on sampled surfaces. Over every normal, the 5 % of noise
+    # points would give other shares (7 % facing z against 0 %)
+    from functools import partial
+
+    from room_segmentation.core import pipeline, voxel_grid
+    from room_segmentation.core.directions import directions_and_up_share
+
+    _, cloud = _noisy_band_of_walls()
+    params = SegmentationParams()
+    pts, _, grid, _, occupied = pipeline.voxelize(cloud, params)
+    warned = []
+    directions_and_up_share(pts, params, np.random.default_rng(1), warn=warned.append,
+                            on_surface=partial(voxel_grid.occupied_at, grid, occupied))
+    assert len(warned) == 1 and check_up_axis(cloud, params) == warned[0]
+    everything = up_axis_warning(*estimate_normals(
+        pts, params.normal_radius, params.normal_max_nn, params.direction_max_samples,
+        with_positions=True))
+    assert everything is not None and everything != warned[0]
+    assert ' 0 % of the normals lie within 20 deg of z' in warned[0]
+    # a grid over max_voxels: every normal is read, and the hint still comes
+    assert check_up_axis(cloud, SegmentationParams(max_voxels=1000)) == everything
+    assert check_up_axis(np.full((10, 3), np.nan), params) is None
 
 
 def test_occupied_at_reads_the_voxel_of_each_point():

@@ -420,9 +420,11 @@ def test_the_floor_inside_walls_needs_few_normals_facing_up_too():
     busy = _floorless_rooms(ceiling=False)
     params = SegmentationParams()               # 0.18 m voxels: walls of 1 m = 6 layers
     laid = lay_floors(busy, X, UP_MIN_SHARE - 0.01, params)
-    assert (laid & ~busy)[:, :, 0].sum() == 165
-    assert lay_floors(busy, X, UP_MIN_SHARE, params) is busy
-    assert lay_floors(busy, X, 0.0, SegmentationParams(missing_floor_min_height=0.0)) is busy
+    assert (laid.busy & ~busy)[:, :, 0].sum() == 165
+    assert (laid.inside_walls, laid.missing_floor) == (165, 0)   # the counts it reports
+    same = lay_floors(busy, X, UP_MIN_SHARE, params)
+    assert same.busy is busy and (same.inside_walls, same.missing_floor) == (0, 0)
+    assert lay_floors(busy, X, 0.0, SegmentationParams(missing_floor_min_height=0.0)).busy is busy
 
 
 def test_sparse_walls_still_enclose_a_band():

@@ -414,30 +414,6 @@ def up_axis_warning(normals: np.ndarray, positions: np.ndarray | None = None) ->
             'same)')
 
 
-def check_up_axis(points: np.ndarray, params) -> str | None:
-    """:func:`up_axis_warning` of a whole cloud, for a cloud refused before §3.1 runs.
-
-    A cloud on its side is often refused by the storey check (its walls at the two ends of
-    the z range look like two floors) before the normals of §3.1 are estimated, so the
-    refusal alone would not say why. This estimates them as
-    :func:`estimate_dominant_directions` does and returns its warning line, or None.
-
-    Parameters
-    ----------
-    points : (N, 3) float ndarray [m]
-        Finite points.
-    params : SegmentationParams
-
-    Returns
-    -------
-    str or None
-    """
-    if len(points) == 0:
-        return None
-    return up_axis_warning(*estimate_normals(points, params.normal_radius, params.normal_max_nn,
-                                             params.direction_max_samples, with_positions=True))
-
-
 def estimate_dominant_directions(points: np.ndarray, params, rng: np.random.Generator,
                                  warn: Callable[[str], None] | None = None) -> np.ndarray:
     """dom1 and dom2 of a cloud: normals, spherical k-means, modes, horizontal selection (§3.1).

@@ -8,7 +8,7 @@ from functools import partial
 import os
 import threading
 import time
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -35,6 +35,7 @@ from .result import (
     Segmentation,
     SegmentationError,
     StageReport,
+    VoxelGrid,
 )
 
 
@@ -119,7 +120,7 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
             on_surface=partial(voxel_grid.occupied_at, grid, occupied))
 
     with prof.stage('interior'):
-        busy = lay_floors(busy, dom[0], up_share, params, progress)
+        busy = lay_floors(busy, dom[0], up_share, params, progress).busy
         evidence = interior.enclosure_evidence(
             busy, dom, (params.w_below, params.w_above, params.w_both_z, params.w_dom1,
                         params.w_dom2),
@@ -279,8 +280,19 @@ def floor_step_voxels(params: SegmentationParams) -> tuple[int, int, int]:
         params.missing_floor_min_height, params.missing_floor_reach, interior.WALL_MAX_GAP))
 
 
+class FloorsLaid(NamedTuple):
+    """The busy voxels after :func:`lay_floors`, and how many stacks each step laid."""
+
+    busy: np.ndarray
+    """(nx, ny, nz) bool ndarray; the busy voxels given when no floor is laid."""
+    inside_walls: int
+    """Stacks given a floor inside the walls (a cloud of walls alone)."""
+    missing_floor: int
+    """Stacks given a floor under them (a cloud without its floor)."""
+
+
 def lay_floors(busy: np.ndarray, dom1: np.ndarray, up_share: float, params: SegmentationParams,
-               progress: Callable[[str], None] | None = None) -> np.ndarray:
+               progress: Callable[[str], None] | None = None) -> FloorsLaid:
     """The floor Eq. (1) of §3.1 needs where the cloud left it out (not in the paper).
 
     Two steps, each behind its own gate, then the vertical morphology again (a table top or
@@ -303,29 +315,99 @@ def lay_floors(busy: np.ndarray, dom1: np.ndarray, up_share: float, params: Segm
 
     Returns
     -------
-    (nx, ny, nz) bool ndarray
-        ``busy`` itself when no floor is laid.
+    FloorsLaid
+        Its ``busy`` is ``busy`` itself when no floor is laid.
     """
+    laid = {'inside_walls': 0, 'missing_floor': 0}
     if params.missing_floor_min_height <= 0:
-        return busy
+        return FloorsLaid(busy, **laid)
     height, reach, max_gap = floor_step_voxels(params)
     steps = []
     if up_share < directions.UP_MIN_SHARE:
-        steps.append((lambda b: interior.lay_floor_inside_walls(
+        steps.append(('inside_walls', lambda b: interior.lay_floor_inside_walls(
             b, height, dom1, params.walls_only_min_share, reach, max_gap=max_gap),
             'stacks inside the walls have no floor and most are empty (a cloud of walls '
             'alone): a floor is laid at the foot of the nearest wall'))
-    steps.append((lambda b: interior.lay_missing_floor(b, height, params.missing_floor_min_share,
+    steps.append(('missing_floor',
+                  lambda b: interior.lay_missing_floor(b, height, params.missing_floor_min_share,
                                                        reach),
                   'stacks have no floor under them (a cloud without its floor): a floor is '
                   'laid at the foot of the nearest wall'))
-    for lay, message in steps:
-        busy, laid = lay(busy)
-        if laid:
+    for name, lay, message in steps:
+        busy, laid[name] = lay(busy)
+        if laid[name]:
             busy = free_space.vertical_morphology(busy, params.morphology_max_run)
             if progress is not None:
-                progress(f'{laid} {message}')
-    return busy
+                progress(f'{laid[name]} {message}')
+    return FloorsLaid(busy, **laid)
+
+
+class WholeCloud(NamedTuple):
+    """A cloud's kept points, grid and occupancy, as :func:`voxelize` makes them."""
+
+    points: np.ndarray
+    """(M, 3) float64 ndarray [m]: the finite points of the main body."""
+    grid: VoxelGrid
+    occupied: np.ndarray
+    """(nx, ny, nz) bool ndarray: voxels holding points, without the uniform noise."""
+
+
+def whole_cloud_occupancy(points: np.ndarray, params: SegmentationParams) -> WholeCloud:
+    """:func:`voxelize` of the whole cloud: no storey is cut out and no size is checked.
+
+    Parameters
+    ----------
+    points : (N, 3) array_like [m]
+        The cloud, z up.
+    params : SegmentationParams
+
+    Raises
+    ------
+    SegmentationError
+        No finite point, or a grid over ``max_voxels``.
+    """
+    pts, _ = voxel_grid.finite_points(points)
+    if len(pts) == 0:
+        raise SegmentationError('the cloud has no finite points')
+    pts = pts[voxel_grid.main_body(pts, params.outlier_gap, params.outlier_min_fraction)]
+    grid = voxel_grid.make_grid(pts, params.voxel_size, params.max_voxels, params.grid_phase)
+    occupied = _occupancy(grid, pts, voxel_grid.voxel_indices(grid, pts), params, None)
+    return WholeCloud(pts, grid, occupied)
+
+
+def check_up_axis(points: np.ndarray, params: SegmentationParams) -> str | None:
+    """``directions.up_axis_warning`` of a whole cloud, for a cloud refused before §3.1 runs.
+
+    A cloud on its side is often refused by the storey check (its walls at the two ends of
+    the z range look like two floors) before the normals of §3.1 are estimated, so the
+    refusal alone would not say why. This estimates them as §3.1 does and reads the same
+    normals as the pipeline's warning (``directions.directions_and_up_share``): those of the
+    main body on sampled surfaces, in busy voxels of :func:`whole_cloud_occupancy`. Every
+    normal is read when that grid cannot be made (over ``max_voxels``).
+
+    Parameters
+    ----------
+    points : (N, 3) float ndarray [m]
+    params : SegmentationParams
+
+    Returns
+    -------
+    str or None
+        The warning line, or None (also for a cloud without finite points).
+    """
+    try:
+        cloud = whole_cloud_occupancy(points, params)
+        pts, on_surface = cloud.points, partial(voxel_grid.occupied_at, cloud.grid,
+                                                cloud.occupied)
+    except SegmentationError:
+        pts, on_surface = voxel_grid.finite_points(points)[0], None
+    if len(pts) == 0:
+        return None
+    normals, positions = directions.estimate_normals(
+        pts, params.normal_radius, params.normal_max_nn, params.direction_max_samples,
+        with_positions=True)
+    return directions.up_axis_warning(*directions.surface_normals(normals, positions,
+                                                                  on_surface))
 
 
 def segment_storeys(points: np.ndarray, params: SegmentationParams | None = None,

@@ -26,7 +26,7 @@ from room_segmentation.core import (
     SegmentationParams,
     segment_storeys,
 )
-from room_segmentation.core.directions import check_up_axis
+from room_segmentation.core.pipeline import check_up_axis
 from room_segmentation.core.result import map_value_at
 from room_segmentation.io.axes import to_z_up
 from room_segmentation.ros import conversions
