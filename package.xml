@@ -30,6 +30,7 @@
   <exec_depend>python3-hdbscan-pip</exec_depend>
   <exec_depend>python3-open3d-pip</exec_depend>
   <exec_depend>python3-laspy-pip</exec_depend>
+  <exec_depend>python3-pye57-pip</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

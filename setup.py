@@ -25,6 +25,7 @@ setup(
         'scikit-learn>=1.3',
         'open3d>=0.18',
         'laspy[lazrs]>=2.4',
+        'pye57>=0.4',
         'rosbags>=0.10',
         'PyYAML>=6',
         'matplotlib>=3.7',

@@ -88,7 +88,7 @@ def _add_segment_parser(subparsers) -> None:
     p = subparsers.add_parser(
         'segment', help='segment a point-cloud file into rooms',
         description='Segment an indoor point cloud into rooms (Bobkov et al., ICME 2017). '
-                    'Input formats: PLY, PCD, XYZ/TXT/CSV/PTS, NPY, LAS/LAZ.',
+                    'Input formats: PLY, PCD, XYZ/TXT/CSV/PTS, NPY, LAS/LAZ, E57.',
         epilog='All outputs are written at the end, all or none. Exit status: 0 success, '
                '1 input, processing or output error, 2 usage error (options, parameters).')
     p.add_argument('input', metavar='INPUT', type=Path, help='point-cloud file')

@@ -69,6 +69,8 @@ def _prepare(folder: Path, name: str, content) -> Path:
     ('broken.ply', b'ply\nformat binary_little_endian 1.0\nelement vertex 99\n'
                    b'property float x\nproperty float y\nproperty float z\nend_header\n1234',
      'truncated'),
+    ('scan.e57', b'not an e57 file', 'not an E57 file'),
+    ('cut.e57', b'ASTM-E57' + bytes(1000), 'unreadable E57 file'),
     ('two.npy', np.zeros((50, 2)), 'got (50, 2)'),
     ('few.npy', np.random.default_rng(0).uniform(0, 3, (10, 3)), 'min_points'),
     ('nan.npy', np.full((500, 3), np.nan), 'no finite points'),

@@ -74,6 +74,37 @@ def _png_size(path):
         return image.size
 
 
+def test_an_e57_of_two_scans_gives_the_labels_of_the_same_points_in_ply(building, tmp_path):
+    # the building as two E57 scans (the first half of the points in a frame turned 180 deg
+    # about z, with that pose; the rest without a pose): read back exactly, the same labels
+    import pye57
+
+    folder, points, _ = building
+    half = len(points) // 2
+    local = np.column_stack([-points[:half, 0], -points[:half, 1], points[:half, 2]])
+    path = str(tmp_path / 'building.e57')
+    with pye57.E57(path, mode='w') as e57:
+        for part, pose in ((local, ([0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0])),
+                           (points[half:], None)):
+            data = {'cartesianX': part[:, 0], 'cartesianY': part[:, 1],
+                    'cartesianZ': part[:, 2]}
+            if pose is None:
+                e57.write_scan_raw(data)
+            else:
+                e57.write_scan_raw(data, rotation=np.array(pose[0]),
+                                   translation=np.array(pose[1]))
+    single = read_points(path)          # pye57 stores the coordinates as float32
+    np.testing.assert_array_equal(single, points.astype(np.float32).astype(np.float64))
+    np.save(tmp_path / 'single.npy', single)
+    codes = [cli.main(['segment', str(source), '--labels', str(tmp_path / f'{name}.npy'),
+                       '--quiet'])
+             for name, source in (('e57', path), ('npy', tmp_path / 'single.npy'))]
+    assert codes == [0, 0]
+    labels = np.load(tmp_path / 'e57.npy')
+    np.testing.assert_array_equal(labels, np.load(tmp_path / 'npy.npy'))
+    assert len(labels) == len(points) and len(np.unique(labels[labels >= 0])) == 2
+
+
 @pytest.mark.slow
 def test_segment_writes_every_output_consistently(building):
     folder, points, gt = building

@@ -359,3 +359,146 @@ def test_malformed_las(tmp_path, suffix):
     path.write_bytes(b'LASF' + bytes(50))
     kind = suffix[1:].upper()
     assert f'not a valid {kind} file' in _message(path)
+
+
+# --- E57 ----------------------------------------------------------------------------------------
+
+def _e57_by_hand(path: Path, scans: list[tuple[dict, tuple | None]]) -> Path:
+    """An E57 file written with libE57 itself (pye57's bindings), one data3D entry per scan.
+
+    Each scan is (fields, pose): fields maps E57 point-field names to arrays (coordinates as
+    double, ``*InvalidState`` as integers 0-2); pose is (quaternion w x y z, translation) or
+    None for a scan without a pose.
+    """
+    import uuid
+
+    import pye57
+    from pye57 import libe57
+
+    with pye57.E57(str(path), mode='w') as e57:
+        imf = e57.image_file
+        for fields, pose in scans:
+            node = libe57.StructureNode(imf)
+            node.set('guid', libe57.StringNode(imf, f'{{{uuid.uuid4()}}}'))
+            if pose is not None:
+                pose_node = libe57.StructureNode(imf)
+                for name, values, keys in (('rotation', pose[0], 'wxyz'),
+                                           ('translation', pose[1], 'xyz')):
+                    part = libe57.StructureNode(imf)
+                    for key, value in zip(keys, values):
+                        part.set(key, libe57.FloatNode(imf, float(value)))
+                    pose_node.set(name, part)
+                node.set('pose', pose_node)
+            prototype = libe57.StructureNode(imf)
+            for name in fields:
+                if name.endswith('InvalidState'):
+                    prototype.set(name, libe57.IntegerNode(imf, 0, 0, 2))
+                else:
+                    prototype.set(name, libe57.FloatNode(imf, 0.0, libe57.E57_DOUBLE))
+            points = libe57.CompressedVectorNode(imf, prototype, libe57.VectorNode(imf, True))
+            node.set('points', points)
+            e57.data3d.append(node)
+            n = len(next(iter(fields.values())))
+            arrays, buffers = e57.make_buffers(list(fields), max(n, 1))
+            for name, values in fields.items():
+                arrays[name][:n] = values
+            writer = points.writer(buffers)
+            if n:
+                writer.write(n)
+            writer.close()
+    return path
+
+
+def _rotation(q) -> np.ndarray:
+    """The rotation of quaternion (w, x, y, z) by pyquaternion (an independent formula)."""
+    from pyquaternion import Quaternion
+
+    return Quaternion(np.asarray(q, dtype=float)).normalised.rotation_matrix
+
+
+def test_e57_scans_are_moved_into_the_files_frame_by_their_poses(tmp_path, cloud):
+    # two stations of one floor: each scan in its own frame, its pose into the file's frame;
+    # a third scan has no pose (identity). The reader concatenates them in file order
+    a, b, c = cloud[:80], cloud[80:150], cloud[150:]
+    q1 = np.array([np.cos(0.35), 0.0, 0.0, np.sin(0.35)])         # 40 deg about z
+    q2 = np.array([0.9, 0.1, -0.2, 0.3])                            # not normalised
+    t1, t2 = np.array([12.5, -3.0, 0.2]), np.array([-400.0, 250.0, 1.5])
+    xyz = ('cartesianX', 'cartesianY', 'cartesianZ')
+    path = _e57_by_hand(tmp_path / 'floor.e57', [
+        (dict(zip(xyz, a.T)), (q1, t1)), (dict(zip(xyz, b.T)), (q2, t2)),
+        (dict(zip(xyz, c.T)), None)])
+    expected = np.concatenate([a @ _rotation(q1).T + t1, b @ _rotation(q2).T + t2, c])
+    points = read_points(path)
+    assert points.dtype == np.float64 and points.shape == (200, 3)
+    np.testing.assert_allclose(points, expected, rtol=0, atol=1e-9)
+    # the upper-case extension too
+    path.rename(tmp_path / 'FLOOR.E57')
+    np.testing.assert_allclose(read_points(tmp_path / 'FLOOR.E57'), expected, rtol=0, atol=1e-9)
+
+
+def test_e57_written_by_pye57_reads_back(tmp_path, cloud):
+    # pye57's own writer (single-precision coordinates, a pose, every state valid)
+    import pye57
+
+    q, t = np.array([0.0, 0.0, 0.0, 1.0]), np.array([1.0, 2.0, 3.0])   # 180 deg about z
+    with pye57.E57(str(tmp_path / 'w.e57'), mode='w') as e57:
+        e57.write_scan_raw({'cartesianX': cloud[:, 0], 'cartesianY': cloud[:, 1],
+                            'cartesianZ': cloud[:, 2],
+                            'cartesianInvalidState': np.zeros(len(cloud), dtype=np.int8)},
+                           rotation=q, translation=t)
+    expected = np.column_stack([-cloud[:, 0], -cloud[:, 1], cloud[:, 2]]) + t
+    np.testing.assert_allclose(read_points(tmp_path / 'w.e57'), expected, rtol=0, atol=1e-5)
+
+
+def test_e57_spherical_scan_and_points_without_a_return(tmp_path):
+    # a terrestrial scanner's native grid: range, azimuth, elevation; state 1 (direction only)
+    # and 2 (no return) are NaN, so the points keep the file's order and count
+    rng = np.array([2.0, 3.0, 4.0, 5.0, 1.0])
+    azimuth = np.radians([90.0, 0.0, 180.0, 45.0, 10.0])
+    elevation = np.radians([0.0, 30.0, -90.0, 0.0, 0.0])
+    state = np.array([0, 0, 0, 1, 2])
+    path = _e57_by_hand(tmp_path / 's.e57', [({
+        'sphericalRange': rng, 'sphericalAzimuth': azimuth, 'sphericalElevation': elevation,
+        'sphericalInvalidState': state}, (np.array([1.0, 0, 0, 0]), np.array([10.0, 0, 1.0])))])
+    points = read_points(path)
+    assert points.shape == (5, 3)
+    by_hand = np.array([[0.0, 2.0, 0.0], [3.0 * np.cos(np.radians(30)), 0.0, 1.5],
+                        [0.0, 0.0, -4.0]]) + [10.0, 0.0, 1.0]
+    np.testing.assert_allclose(points[:3], by_hand, rtol=0, atol=1e-12)
+    assert np.isnan(points[3:]).all()
+
+
+def test_e57_with_no_points_or_without_coordinates(tmp_path):
+    path = _e57_by_hand(tmp_path / 'none.e57', [])
+    assert 'contains no points' in _message(path)
+    path = _e57_by_hand(tmp_path / 'empty_scan.e57', [(
+        {'cartesianX': np.zeros(0), 'cartesianY': np.zeros(0), 'cartesianZ': np.zeros(0)}, None)])
+    assert 'contains no points' in _message(path)
+    path = _e57_by_hand(tmp_path / 'xy.e57', [(
+        {'cartesianX': np.ones(3), 'cartesianY': np.ones(3)}, None)])
+    message = _message(path)
+    assert 'scan 0 has neither cartesianX/Y/Z' in message and 'cartesianX, cartesianY' in message
+
+
+def test_e57_zero_quaternion_is_a_clear_error(tmp_path, cloud):
+    xyz = ('cartesianX', 'cartesianY', 'cartesianZ')
+    path = _e57_by_hand(tmp_path / 'q.e57', [(dict(zip(xyz, cloud.T)),
+                                              (np.zeros(4), np.zeros(3)))])
+    assert 'is not a rotation quaternion' in _message(path)
+
+
+def test_malformed_e57(tmp_path, cloud):
+    (tmp_path / 'junk.e57').write_bytes(b'not an e57 file at all')
+    assert 'not an E57 file' in _message(tmp_path / 'junk.e57')
+    (tmp_path / 'empty.e57').write_bytes(b'')
+    assert 'not an E57 file' in _message(tmp_path / 'empty.e57')
+    (tmp_path / 'header.e57').write_bytes(b'ASTM-E57' + bytes(40))
+    assert 'unreadable E57 file' in _message(tmp_path / 'header.e57')
+    xyz = ('cartesianX', 'cartesianY', 'cartesianZ')
+    good = _e57_by_hand(tmp_path / 'good.e57', [(dict(zip(xyz, cloud.T)), None)]).read_bytes()
+    (tmp_path / 'cut.e57').write_bytes(good[:len(good) // 2])
+    assert 'unreadable E57 file' in _message(tmp_path / 'cut.e57')
+    flipped = bytearray(good)
+    flipped[len(good) // 3] ^= 0xFF                 # a page whose checksum no longer matches
+    (tmp_path / 'flip.e57').write_bytes(bytes(flipped))
+    assert 'checksum mismatch' in _message(tmp_path / 'flip.e57')

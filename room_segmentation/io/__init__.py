@@ -1,4 +1,4 @@
-"""Point-cloud files in and out: PLY, PCD, XYZ/TXT/CSV/PTS, NPY and LAS/LAZ.
+"""Point-cloud files in and out: PLY, PCD, XYZ/TXT/CSV/PTS, NPY, LAS/LAZ and E57 (in only).
 
 :func:`read_points` picks the reader by extension and raises :class:`PointCloudFormatError`
 with a one-line message; the writers write atomically (temporary file, then ``os.replace``).

@@ -7,6 +7,7 @@ from typing import Callable
 
 import numpy as np
 
+from .e57 import read_e57
 from .errors import PointCloudFormatError
 from .las import read_las
 from .npy import read_npy
@@ -24,6 +25,7 @@ READERS: dict[str, Callable[[Path], np.ndarray]] = {
     '.npy': read_npy,
     '.las': read_las,
     '.laz': read_las,
+    '.e57': read_e57,
 }
 """Lower-case file extension -> reader returning (N, 3) float64 points."""
 
@@ -46,7 +48,8 @@ def read_points(path: str | Path) -> np.ndarray:
     """Read the points of a point-cloud file, choosing the format by the file extension.
 
     Supported: PLY (ascii, binary little/big endian), PCD (ascii, binary, binary_compressed),
-    XYZ/TXT/CSV/PTS (x y z in the first columns), NPY ((N, >=3) numeric) and LAS/LAZ.
+    XYZ/TXT/CSV/PTS (x y z in the first columns), NPY ((N, >=3) numeric), LAS/LAZ and E57
+    (every scan, moved into the file's frame by its pose).
 
     Parameters
     ----------
