@@ -47,7 +47,7 @@ LAZY_COMMANDS: dict[str, tuple[str, str, str, str]] = {
 """Subcommand -> (module, configure-parser function, run function, help)."""
 
 OUTPUT_SUFFIXES = {'output': '.ply', 'labels': '.npy', 'pf_map': '.png', 'room_map': '.png',
-                   'report': '.json'}
+                   'outlines': '.geojson', 'report': '.json'}
 """Option (dest) -> required file extension of that output."""
 
 
@@ -99,6 +99,8 @@ def _add_segment_parser(subparsers) -> None:
     p.add_argument('--pf-map', metavar='PF.png', type=Path, help='picture of the 2D PF map')
     p.add_argument('--room-map', metavar='ROOMS.png', type=Path,
                    help='picture of the 2D room map')
+    p.add_argument('--outlines', metavar='ROOMS.geojson', type=Path,
+                   help="GeoJSON of every room's outline on the room map (metres, plan x, y)")
     p.add_argument('--report', metavar='REPORT.json', type=Path,
                    help='rooms, timings, memory and parameters as JSON')
     p.add_argument('--config', metavar='PARAMS.yaml', type=Path,
@@ -331,6 +333,7 @@ def _json_safe(value: Any) -> Any:
 
 def _writers(run: SegmentRun) -> dict[str, Callable[[Path], None]]:
     from .io import write_labelled_ply, write_labels_npy
+    from .io.geojson import write_room_outlines
     from .render import render_pf_map, render_room_map
 
     seg = run.segmentation
@@ -342,6 +345,7 @@ def _writers(run: SegmentRun) -> dict[str, Callable[[Path], None]]:
     writers = {
         'output': lambda path: write_labelled_ply(path, run.points, labels),
         'labels': lambda path: write_labels_npy(path, labels),
+        'outlines': lambda path: write_room_outlines(path, seg, run.report['input']['up_axis']),
         'report': report,
     }
     pictures = {'pf_map': render_pf_map, 'room_map': render_room_map}

@@ -4,7 +4,8 @@ What ``make demo`` runs.  It simulates the furnished multi-room demo building of
 :func:`room_segmentation.simulation.make_demo_building` (with a ground-truth room per point),
 writes it to ``DIR/demo_building.ply`` and segments that file through the same code path as
 ``room-segmentation segment`` (:func:`room_segmentation.cli.segment_command`), writing
-``labels.npy``, ``rooms.ply``, ``pf_map.png``, ``room_map.png`` and ``report.json``.  It then
+``labels.npy``, ``rooms.ply``, ``pf_map.png``, ``room_map.png``, ``rooms.geojson`` (the room
+outlines) and ``report.json``.  It then
 prints rooms found vs. true rooms and the adjusted Rand index against the ground truth.
 """
 
@@ -21,7 +22,7 @@ import numpy as np
 from . import cli
 
 OUTPUT_FILES = {'output': 'rooms.ply', 'labels': 'labels.npy', 'pf_map': 'pf_map.png',
-                'room_map': 'room_map.png', 'report': 'report.json'}
+                'room_map': 'room_map.png', 'outlines': 'rooms.geojson', 'report': 'report.json'}
 """segment option (dest) -> file name in the demo folder."""
 
 INPUT_FILE = 'demo_building.ply'

@@ -23,7 +23,7 @@ def test_demo_writes_everything_and_scores_against_ground_truth(tmp_path, capsys
     out = capsys.readouterr().out
     assert sorted(p.name for p in folder.iterdir()) == [
         'demo_building.ply', 'labels.npy', 'pf_map.png', 'report.json', 'room_map.png',
-        'rooms.ply']
+        'rooms.geojson', 'rooms.ply']
     match = re.fullmatch(r'demo: (\d+) rooms found, (\d+) true; adjusted Rand index '
                          r'(-?\d\.\d{3}); (\d+\.\d) s; files in (.+)/\n', out)
     assert match, out
@@ -34,6 +34,8 @@ def test_demo_writes_everything_and_scores_against_ground_truth(tmp_path, capsys
     assert labels.shape == gt.shape
     report = json.loads((folder / 'report.json').read_text())
     assert int(match[1]) == report['n_rooms']
+    outlines = json.loads((folder / 'rooms.geojson').read_text())
+    assert [f['id'] for f in outlines['features']] == [r['id'] for r in report['rooms']]
     assert int(match[2]) == len(np.unique(gt[gt >= 0]))
     keep = gt >= 0
     assert float(match[3]) == pytest.approx(adjusted_rand_score(gt[keep], labels[keep]),

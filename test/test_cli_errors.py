@@ -103,6 +103,7 @@ def test_bad_input_exit_1(folder, name, content, fragment):
     (['--config', 'missing.yaml'], None, 'cannot read parameter file'),
     (['--output', 'out/r.txt'], None, '--output out/r.txt: expected a .ply file'),
     (['--labels', 'out/r.ply'], None, '--labels out/r.ply: expected a .npy file'),
+    (['--outlines', 'out/r.json'], None, '--outlines out/r.json: expected a .geojson file'),
     (['--room-map', 'out/pf.png'], None, 'same file as --pf-map'),
     (['--bogus'], None, 'unrecognized arguments: --bogus'),
 ])

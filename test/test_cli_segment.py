@@ -74,6 +74,50 @@ def _png_size(path):
         return image.size
 
 
+def test_outlines_are_geojson_polygons_of_the_room_map(building, tmp_path):
+    # each room's outline encloses its room-map cells: the shoelace area is area_m2 and the
+    # room's points (away from the walls) fall inside it, in metres of the input frame
+    from room_segmentation.core.outlines import contains, ring_area
+
+    folder, points, gt = building
+    for up, cloud in (('z', points), ('y', np.column_stack([points[:, 0], points[:, 2],
+                                                            -points[:, 1]]))):
+        source = tmp_path / f'{up}.npy'
+        np.save(source, cloud)
+        code = cli.main(['segment', str(source), '--outlines', str(tmp_path / f'{up}.geojson'),
+                         '--labels', str(tmp_path / f'{up}_labels.npy'),
+                         '--report', str(tmp_path / f'{up}.json'), '--up', up, '--quiet'])
+        assert code == 0
+        collection = json.loads((tmp_path / f'{up}.geojson').read_text())
+        report = json.loads((tmp_path / f'{up}.json').read_text())
+        labels = np.load(tmp_path / f'{up}_labels.npy')
+        assert collection['type'] == 'FeatureCollection'
+        assert collection['properties']['coordinate_units'] == 'm'
+        assert ('-z' in collection['properties']['coordinate_frame']) == (up == 'y')
+        assert [f['id'] for f in collection['features']] == [r['id'] for r in report['rooms']]
+        assert len(collection['features']) == 2
+        for feature, room in zip(collection['features'], report['rooms']):
+            assert feature['geometry']['type'] == 'Polygon'
+            assert feature['properties']['area_m2'] == room['area_m2']
+            assert feature['properties']['storey'] == 0
+            rings = [np.asarray(r) for r in feature['geometry']['coordinates']]
+            assert all(np.array_equal(r[0], r[-1]) for r in rings)          # closed
+            area = sum(ring_area(r[:-1]) for r in rings)
+            assert area == pytest.approx(room['area_m2'], abs=1e-3)
+            # the plan of the z-up frame: x, y (z up) or x, -z (y up) of the input
+            plan = points[:, :2]                    # the same building, so the same plan
+            mine = (labels == room['id']) & (gt == gt[labels == room['id']][0])
+            deep = mine & (np.abs(points[:, 0] - 5.0) > 0.5) & (points[:, 0] > 0.5) \
+                & (points[:, 0] < 9.5) & (points[:, 1] > 0.5) & (points[:, 1] < 3.5)
+            inside = np.zeros(int(deep.sum()), dtype=bool)
+            for ring in rings:
+                inside ^= contains(ring[:-1], plan[deep])
+            assert inside.mean() > 0.99
+            # its room is inside the outline's box: 4-5 m by 3-4 m, about 20 m2 each
+            lo, hi = rings[0].min(axis=0), rings[0].max(axis=0)
+            assert 4.0 < hi[0] - lo[0] < 5.2 and 3.0 < hi[1] - lo[1] < 4.2
+
+
 def test_an_e57_of_two_scans_gives_the_labels_of_the_same_points_in_ply(building, tmp_path):
     # the building as two E57 scans (the first half of the points in a frame turned 180 deg
     # about z, with that pose; the rest without a pose): read back exactly, the same labels

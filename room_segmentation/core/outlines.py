@@ -1,0 +1,152 @@
+"""Room outlines: the boundary of each room's cells on the 2D room map, as polygons.
+
+Not a stage of the paper: the room map of §3.3 (one cell per voxel stack) traced into the
+polygons a floor plan, a GIS or a facility-management tool reads. The polygons follow the cell
+edges exactly, so their area is the room's ``area_m2`` and a cell centre lies inside them iff
+the cell is the room's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+Ring = np.ndarray
+"""(K, 2) float64 corners of a closed ring, the first not repeated at the end."""
+
+
+def cell_rings(mask: np.ndarray) -> list[Ring]:
+    """Every boundary ring of the cells of ``mask``, the mask on the left of each.
+
+    Cells are 4-connected: two cells that touch only at a corner are in two rings, as they
+    are two regions on the room map (the ring takes the left turn at such a corner).
+
+    Parameters
+    ----------
+    mask : (nx, ny) bool ndarray
+        Cell (i, j) spans [i, i + 1] x [j, j + 1] in corner units (x along i, y along j).
+
+    Returns
+    -------
+    list of (K, 2) float64 ndarray
+        Corners in corner units, collinear corners dropped. Outer boundaries run
+        counter-clockwise (positive :func:`ring_area`), the boundaries of holes clockwise.
+    """
+    edges = _boundary_edges(np.asarray(mask, dtype=bool))
+    outgoing: dict[tuple[int, int], list[int]] = {}
+    for k, (x, y) in enumerate(edges[:, :2].tolist()):
+        outgoing.setdefault((x, y), []).append(k)
+    used = np.zeros(len(edges), dtype=bool)
+    rings = []
+    for first in range(len(edges)):
+        if used[first]:
+            continue
+        corners = []
+        k = first
+        while not used[k]:                          # until it is back at its first edge
+            used[k] = True
+            x, y, dx, dy = (int(v) for v in edges[k])
+            corners.append((x, y))
+            k = _next_edge(outgoing[(x + dx, y + dy)], edges, dx, dy)
+        rings.append(_without_collinear(np.asarray(corners, dtype=np.float64)))
+    return rings
+
+
+def _boundary_edges(mask: np.ndarray) -> np.ndarray:
+    """(E, 4) int64 directed unit edges (x, y, dx, dy) between mask and non-mask cells.
+
+    Each runs counter-clockwise around the mask cell it bounds (the cell on its left): the
+    bottom edge of cell (i, j) rightwards from (i, j), its right edge upwards from
+    (i + 1, j), its top edge leftwards from (i + 1, j + 1), its left edge downwards from
+    (i, j + 1).
+    """
+    padded = np.pad(mask, 1, constant_values=False)
+    inside = padded[1:-1, 1:-1]
+    parts = []
+    for (di, dj), (ox, oy), (dx, dy) in (((0, -1), (0, 0), (1, 0)), ((1, 0), (1, 0), (0, 1)),
+                                         ((0, 1), (1, 1), (-1, 0)), ((-1, 0), (0, 1), (0, -1))):
+        neighbour = padded[1 + di:padded.shape[0] - 1 + di, 1 + dj:padded.shape[1] - 1 + dj]
+        i, j = np.nonzero(inside & ~neighbour)
+        parts.append(np.column_stack([i + ox, j + oy, np.full_like(i, dx), np.full_like(i, dy)]))
+    return np.concatenate(parts).astype(np.int64) if parts else np.zeros((0, 4), np.int64)
+
+
+def _next_edge(candidates: list[int], edges: np.ndarray, dx: int, dy: int) -> int:
+    """The edge leaving the corner after an edge along (dx, dy).
+
+    One leaves most corners; two leave a corner where cells pinch (touch only there), and the
+    left turn keeps the ring around the cells it came along.
+    """
+    if len(candidates) > 1:
+        for k in candidates:
+            if (edges[k, 2], edges[k, 3]) == (-dy, dx):
+                return k
+    return candidates[0]
+
+
+def _without_collinear(corners: np.ndarray) -> np.ndarray:
+    """``corners`` of a closed ring without the corners where it runs straight on."""
+    before = corners - np.roll(corners, 1, axis=0)
+    after = np.roll(corners, -1, axis=0) - corners
+    turns = before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0] != 0
+    return corners[turns]
+
+
+def ring_area(ring: Ring) -> float:
+    """Signed area of a ring (shoelace): positive counter-clockwise [corner units^2]."""
+    x, y = ring[:, 0], ring[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def contains(ring: Ring, points: np.ndarray) -> np.ndarray:
+    """Whether each of ``points`` : (M, 2) lies inside ``ring`` (even-odd crossing test).
+
+    Points on the ring's edges are not decided consistently; the cell centres tested here
+    never are.
+    """
+    points = np.asarray(points, dtype=np.float64)
+    x0, y0 = ring[:, 0], ring[:, 1]
+    x1, y1 = np.roll(x0, -1), np.roll(y0, -1)
+    px, py = points[:, :1], points[:, 1:2]
+    crosses = (y0 > py) != (y1 > py)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        at = x0 + (py - y0) * (x1 - x0) / (y1 - y0)
+    return (crosses & (px < at)).sum(axis=1) % 2 == 1
+
+
+def cell_polygons(mask: np.ndarray) -> list[list[Ring]]:
+    """The polygons of the cells of ``mask``: each an outer ring, then the rings of its holes.
+
+    Parameters
+    ----------
+    mask : (nx, ny) bool ndarray
+
+    Returns
+    -------
+    list of list of (K, 2) float64 ndarray
+        One entry per 4-connected region, in corner units: ``[outer (counter-clockwise),
+        hole, ... (clockwise)]``, the largest region first. The orientation is that of
+        GeoJSON (RFC 7946, 3.1.6).
+    """
+    from scipy import ndimage
+
+    mask = np.asarray(mask, dtype=bool)
+    region, _ = ndimage.label(mask)                 # 4-connected, as the rings are
+    polygons: dict[int, list[Ring]] = {}
+    holes = []
+    for ring in cell_rings(mask):
+        owner = int(region[tuple(_cell_left_of_first_edge(ring))])
+        if ring_area(ring) > 0:
+            polygons.setdefault(owner, []).insert(0, ring)
+        else:
+            holes.append((owner, ring))
+    for owner, ring in holes:
+        polygons.setdefault(owner, []).append(ring)
+    return sorted(polygons.values(), key=lambda rings: -ring_area(rings[0]))
+
+
+def _cell_left_of_first_edge(ring: Ring) -> np.ndarray:
+    """(i, j) of the mask cell on the left of a ring's first edge: the region it bounds."""
+    start, end = ring[0], ring[1]
+    step = (end - start) / np.abs(end - start).max()
+    centre = start + 0.5 * step + 0.5 * np.array([-step[1], step[0]])
+    return np.floor(centre).astype(np.int64)

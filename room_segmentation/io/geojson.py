@@ -1,0 +1,86 @@
+"""Room outlines as GeoJSON (RFC 7946): one Feature per room, for floor plans and GIS tools.
+
+The coordinates are metres in the plan (x, y) of the z-up frame the rooms were segmented in:
+the input frame for a z-up cloud, ``(x, -z)`` of the input for a y-up one (``io.axes``). They
+are not longitude and latitude: RFC 7946 (section 4) allows another reference system by prior
+arrangement, and ``properties.coordinate_units`` of the collection says which.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..core.outlines import cell_polygons
+from ..core.result import BuildingSegmentation
+
+DECIMALS = 4
+"""Coordinates are rounded to 0.1 mm."""
+
+
+def room_features(segmentation) -> list[dict]:
+    """One GeoJSON Feature per room of a Segmentation or a BuildingSegmentation.
+
+    Parameters
+    ----------
+    segmentation : Segmentation or BuildingSegmentation
+        In the z-up frame.
+
+    Returns
+    -------
+    list of dict
+        Each with a Polygon (one region) or MultiPolygon geometry: the room's cells on its
+        storey's room map, outer rings counter-clockwise and holes clockwise, closed (first
+        position repeated last), and properties ``room_id``, ``storey``, ``area_m2`` (that of
+        the room map, which the polygons enclose exactly), ``point_count`` and ``floor_z``
+        (the lowest point of the room [m]).
+    """
+    results = (segmentation.results if isinstance(segmentation, BuildingSegmentation)
+               else [(0, segmentation)])
+    features = []
+    for storey, seg in results:
+        grid = seg.grid
+        for room in seg.rooms:
+            polygons = [[_ring_coordinates(ring, grid) for ring in rings]
+                        for rings in cell_polygons(seg.room_map == room.room_id)]
+            if not polygons:
+                continue
+            geometry = ({'type': 'Polygon', 'coordinates': polygons[0]} if len(polygons) == 1
+                        else {'type': 'MultiPolygon', 'coordinates': polygons})
+            features.append({
+                'type': 'Feature', 'id': int(room.room_id), 'geometry': geometry,
+                'properties': {'room_id': int(room.room_id), 'storey': int(storey),
+                               'area_m2': round(float(room.area_m2), 4),
+                               'point_count': int(room.point_count),
+                               'floor_z': round(float(room.bbox_min[2]), DECIMALS)}})
+    return features
+
+
+def _ring_coordinates(ring: np.ndarray, grid) -> list[list[float]]:
+    """A ring in corner units as closed GeoJSON positions [m]."""
+    xy = np.asarray(grid.origin[:2], dtype=np.float64) + ring * float(grid.voxel_size)
+    xy = np.round(np.vstack([xy, xy[:1]]), DECIMALS)
+    return xy.tolist()
+
+
+def write_room_outlines(path: str | Path, segmentation, up: str = 'z') -> None:
+    """Write the rooms' outlines as a GeoJSON FeatureCollection (see :func:`room_features`).
+
+    Parameters
+    ----------
+    path : str or Path
+    segmentation : Segmentation or BuildingSegmentation
+    up : {'z', 'y'}
+        The up axis of the input, named in the collection's properties.
+    """
+    frame = 'input x, y' if up == 'z' else 'input x, -z (the input is y-up)'
+    collection = {
+        'type': 'FeatureCollection',
+        'properties': {'coordinate_units': 'm', 'coordinate_frame': frame,
+                       'generator': 'room_segmentation'},
+        'features': room_features(segmentation),
+    }
+    Path(path).write_text(json.dumps(collection, separators=(',', ':'), allow_nan=False)
+                          + '\n')
