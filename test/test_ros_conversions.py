@@ -195,27 +195,30 @@ def test_scaled_pf_map_without_positive_values():
                                   [[-1, 0]])
 
 
-def test_room_outline_is_the_cell_boundary():
+@pytest.mark.parametrize('up_axis', ['z', 'y'])
+def test_outline_rings_in_the_input_frame(up_axis):
+    # an L of 4 cells and a neighbour, on a grid at (10, -2) with 0.5 m cells; the room's
+    # floor at 0.3 m: its one ring has 6 corners, at the floor, in the input frame
+    from types import SimpleNamespace
+
+    from room_segmentation.core.result import VoxelGrid
+
     room_map = np.full((6, 5), -1)
-    room_map[1:4, 1:3] = 2  # a 3 x 2 rectangle
-    room_map[4, 1] = 2      # plus one cell: an L shape
-    room_map[1, 3] = 5      # a neighbour
-    segments = conversions.room_outline(room_map, 2)
-    assert len(segments) == 2 * (4 + 2)  # the L has the perimeter of its 4 x 2 hull
-    lengths = np.linalg.norm(segments[:, 1] - segments[:, 0], axis=1)
-    np.testing.assert_array_equal(lengths, 1.0)
-    # brute force: every cell side between the room and not-the-room, exactly once
-    expected = set()
-    for i, j in np.argwhere(room_map == 2):
-        for (di, dj), edge in {(-1, 0): ((i, j), (i, j + 1)), (1, 0): ((i + 1, j), (i + 1, j + 1)),
-                               (0, -1): ((i, j), (i + 1, j)),
-                               (0, 1): ((i, j + 1), (i + 1, j + 1))}.items():
-            ni, nj = i + di, j + dj
-            inside = 0 <= ni < 6 and 0 <= nj < 5 and room_map[ni, nj] == 2
-            if not inside:
-                expected.add(frozenset(edge))
-    got = {frozenset(map(tuple, s.astype(int).tolist())) for s in segments}
-    assert got == expected
+    room_map[1:4, 1:3] = 2
+    room_map[4, 1] = 2
+    room_map[1, 3] = 5
+    seg = SimpleNamespace(grid=VoxelGrid(np.array([10.0, -2.0, 0.0]), 0.5, (6, 5, 4)),
+                          room_map=room_map)
+    room = SimpleNamespace(room_id=2, bbox_min=np.array([0.0, 0.0, 0.3]))
+    (ring, hole), = conversions.outline_rings(seg, room, up_axis)
+    assert not hole
+    corners = [[1, 1], [5, 1], [5, 2], [4, 2], [4, 3], [1, 3]]   # counter-clockwise
+    z_up = np.column_stack([10.0 + 0.5 * np.array(corners, dtype=float)[:, 0],
+                            -2.0 + 0.5 * np.array(corners, dtype=float)[:, 1],
+                            np.full(6, 0.3)])
+    np.testing.assert_allclose(ring, from_z_up(z_up, up_axis))
+    if up_axis == 'y':
+        np.testing.assert_allclose(ring[:, 1], 0.3)               # the floor's height is y
 
 
 def _rotate(q, v):

@@ -278,6 +278,34 @@ def test_room_list_and_markers(session, building):
     assert texts == {r.room_id: str(r.room_id) for r in seg.rooms}
     outlines = [m for m in markers if m.type == Marker.LINE_LIST]
     assert len(outlines) == seg.n_rooms and all(len(m.points) >= 8 for m in outlines)
+    for msg, room in zip(rooms, seg.rooms):
+        _check_outline(msg, room, seg)
+
+
+def _check_outline(msg, room, seg):
+    """A Room message's outline encloses exactly its room-map cells (brute force, even-odd)."""
+    i, j = np.meshgrid(np.arange(seg.room_map.shape[0]), np.arange(seg.room_map.shape[1]),
+                       indexing='ij')
+    centres = seg.grid.cell_centres_xy(np.column_stack([i.ravel(), j.ravel()]))
+    inside = np.zeros(len(centres), dtype=bool)
+    area = 0.0
+    assert msg.outline and not msg.outline[0].hole
+    for ring in msg.outline:
+        xyz = np.array([[p.x, p.y, p.z] for p in ring.points])
+        assert np.allclose(xyz[:, 2], room.bbox_min[2])       # at the room's floor
+        x, y = xyz[:, 0], xyz[:, 1]
+        signed = 0.5 * (np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+        assert (signed < 0) == ring.hole                        # holes clockwise
+        area += signed
+        x1, y1 = np.roll(x, -1), np.roll(y, -1)
+        px, py = centres[:, :1], centres[:, 1:]
+        crosses = (y > py) != (y1 > py)
+        with np.errstate(divide='ignore', invalid='ignore'):
+            at = x + (py - y) * (x1 - x) / (y1 - y)
+        inside ^= (crosses & (px < at)).sum(axis=1) % 2 == 1
+    assert area == pytest.approx(room.area_m2)
+    np.testing.assert_array_equal(inside.reshape(seg.room_map.shape),
+                                  seg.room_map == room.room_id)
 
 
 def test_get_room_id(session, building):
@@ -290,6 +318,7 @@ def test_get_room_id(session, building):
         assert answer.found and answer.room_id == room.room_id, answer.message
         assert answer.room.area_m2 == pytest.approx(room.area_m2)
         assert answer.room.centroid.y == pytest.approx(room.centroid[1])
+        _check_outline(answer.room, room, seg)                 # a navigation node's zone
         assert answer.map_header.frame_id == FRAME
     outside = probe.room_at(seg.grid.origin[0] - 50.0, 0.0)
     assert not outside.found and outside.room_id == -1

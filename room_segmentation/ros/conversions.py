@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from room_segmentation.core import BuildingSegmentation, Segmentation
+from room_segmentation.core.outlines import cell_polygons
 from room_segmentation.io.axes import from_z_up
 
 ROOM_ID_OVERFLOW = 127
@@ -125,16 +126,54 @@ def storey_results(result: Segmentation | BuildingSegmentation) -> list[tuple[in
 
 
 def room_messages(room_cls: Any, point_cls: Any, result: Segmentation | BuildingSegmentation,
-                  up_axis: str = 'z') -> list:
-    """room_segmentation_interfaces/Room for every room of every storey, in the input frame."""
+                  up_axis: str = 'z', ring_cls: Any = None) -> list:
+    """room_segmentation_interfaces/Room for every room of every storey, in the input frame.
+
+    With ``ring_cls`` (room_segmentation_interfaces/OutlineRing) each Room gets its
+    ``outline`` (:func:`outline_rings`).
+    """
     return [message for k, seg in storey_results(result)
-            for message in _storey_room_messages(room_cls, point_cls, seg, k, up_axis)]
+            for message in _storey_room_messages(room_cls, point_cls, seg, k, up_axis,
+                                                 ring_cls)]
+
+
+def outline_rings(seg: Segmentation, room: Any, up_axis: str = 'z') -> list[tuple[np.ndarray,
+                                                                                   bool]]:
+    """The rings of a room's outline on its storey's room map, in the input frame.
+
+    Parameters
+    ----------
+    seg : Segmentation
+        The room's storey.
+    room : Room
+    up_axis : {'z', 'y'}
+
+    Returns
+    -------
+    list of ((K, 3) float64 ndarray [m], bool)
+        Each ring's corners at the room's floor height (``bbox_min`` z of the z-up frame) and
+        whether it bounds a hole: each piece's outer ring (counter-clockwise seen from above),
+        then its holes (clockwise), the largest piece first (``core.outlines.cell_polygons``).
+    """
+    s = float(seg.grid.voxel_size)
+    out = []
+    for rings in cell_polygons(seg.room_map == room.room_id):
+        for k, ring in enumerate(rings):
+            xyz = np.empty((len(ring), 3))
+            xyz[:, :2] = np.asarray(seg.grid.origin[:2], dtype=np.float64) + ring * s
+            xyz[:, 2] = float(room.bbox_min[2])
+            out.append((from_z_up(xyz, up_axis), k > 0))
+    return out
 
 
 def _storey_room_messages(room_cls: Any, point_cls: Any, seg: Segmentation, storey: int,
-                          up_axis: str) -> list:
+                          up_axis: str, ring_cls: Any = None) -> list:
     out = []
     for room in seg.rooms:
+        outline = [] if ring_cls is None else [
+            ring_cls(points=[point_cls(x=float(p[0]), y=float(p[1]), z=float(p[2]))
+                             for p in xyz], hole=hole)
+            for xyz, hole in outline_rings(seg, room, up_axis)]
         centroid = from_z_up(np.asarray(room.centroid, dtype=np.float64)[None], up_axis)[0]
         corners = from_z_up(np.stack([room.bbox_min, room.bbox_max]).astype(np.float64),
                             up_axis)
@@ -145,44 +184,18 @@ def _storey_room_messages(room_cls: Any, point_cls: Any, seg: Segmentation, stor
                                z=float(centroid[2])),
             point_count=int(room.point_count),
             bbox_min=point_cls(x=float(lo[0]), y=float(lo[1]), z=float(lo[2])),
-            bbox_max=point_cls(x=float(hi[0]), y=float(hi[1]), z=float(hi[2]))))
+            bbox_max=point_cls(x=float(hi[0]), y=float(hi[1]), z=float(hi[2])),
+            **({} if ring_cls is None else {'outline': outline})))
     return out
-
-
-def room_outline(room_map: np.ndarray, room_id: int) -> np.ndarray:
-    """Boundary edges of the cells of one room, in cell-corner index units.
-
-    Parameters
-    ----------
-    room_map : (nx, ny) int ndarray
-        Room id per 2D cell, -1 outside.
-    room_id : int
-        The room.
-
-    Returns
-    -------
-    (K, 2, 2) float64 ndarray
-        Segment ``k`` runs from corner ``[k, 0]`` to ``[k, 1]``; corner ``(i, j)`` is the
-        lower-left corner of cell ``(i, j)``. Each edge separates a cell of the room from a cell
-        (or the outside) that is not.
-    """
-    mask = np.pad(np.asarray(room_map) == room_id, 1, constant_values=False)
-    # Edges between horizontally adjacent cells (i-1, j) | (i, j): vertical segment at x = i.
-    vi, vj = np.nonzero(mask[1:, 1:-1] != mask[:-1, 1:-1])
-    vertical = np.stack([np.stack([vi, vj], 1), np.stack([vi, vj + 1], 1)], axis=1)
-    # Edges between (i, j-1) and (i, j): horizontal segment at y = j.
-    hi, hj = np.nonzero(mask[1:-1, 1:] != mask[1:-1, :-1])
-    horizontal = np.stack([np.stack([hi, hj], 1), np.stack([hi + 1, hj], 1)], axis=1)
-    return np.concatenate([vertical, horizontal]).astype(np.float64)
 
 
 def room_markers(header: Any, result: Segmentation | BuildingSegmentation,
                  up_axis: str = 'z') -> Any:
     """``rooms/markers``: the room id as text at each centroid and each room's outline.
 
-    The outline is a LINE_LIST of the room's 2D cell boundary (on its storey's room map),
-    drawn at the floor of the room (its bounding-box minimum height), for the rooms of every
-    storey. A DELETEALL marker first clears older rooms in RViz.
+    The outline is a LINE_LIST of the edges of the room's outline rings (:func:`outline_rings`,
+    on its storey's room map), drawn at the floor of the room (its bounding-box minimum
+    height), for the rooms of every storey. A DELETEALL marker first clears older rooms in RViz.
 
     Returns
     -------
@@ -217,11 +230,8 @@ def _storey_markers(header: Any, seg: Segmentation, up_axis: str) -> list:
         text.color = ColorRGBA(r=1.0, g=1.0, b=1.0, a=1.0)
         markers.append(text)
 
-        corners = room_outline(seg.room_map, room.room_id).reshape(-1, 2)
-        xyz = np.empty((len(corners), 3))
-        xyz[:, :2] = np.asarray(seg.grid.origin[:2]) + corners * s
-        xyz[:, 2] = float(room.bbox_min[2])
-        xyz = from_z_up(xyz, up_axis)
+        xyz = np.concatenate([np.stack([ring, np.roll(ring, -1, axis=0)], axis=1)
+                              for ring, _ in outline_rings(seg, room, up_axis)]).reshape(-1, 3)
         outline = Marker(header=header, ns='room_outlines', id=int(room.room_id),
                          type=Marker.LINE_LIST, action=Marker.ADD,
                          points=[Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))

@@ -112,12 +112,12 @@ class RoomSegmentationNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
         try:
-            from room_segmentation_interfaces.msg import Room, RoomArray
+            from room_segmentation_interfaces.msg import OutlineRing, Room, RoomArray
         except ImportError as exc:
             raise ImportError(f'{exc}: build the interface package (scripts/build_interfaces.sh'
                               ' VENV_DIR, or colcon, see docs/ros.md)') from None
 
-        self._room_cls, self._room_array_cls = Room, RoomArray
+        self._room_cls, self._room_array_cls, self._ring_cls = Room, RoomArray, OutlineRing
         self._types = rclpy_types()
         for name, default, desc in declarations():
             self.declare_parameter(name, default, desc)
@@ -263,7 +263,8 @@ class RoomSegmentationNode(Node):
                 f'room ids above {conversions.ROOM_ID_OVERFLOW - 1} are stored as'
                 f' {conversions.ROOM_ID_OVERFLOW} in rooms/room_map; use rooms/cloud or'
                 ' rooms/get_room_id for exact ids')
-        rooms = conversions.room_messages(self._room_cls, t.Point, building, up_axis)
+        rooms = conversions.room_messages(self._room_cls, t.Point, building, up_axis,
+                                          self._ring_cls)
         result = _Result(building, header, up_axis, {r.room_id: r for r in rooms})
         labels = building.labels
         rgb = conversions.point_colours(labels)

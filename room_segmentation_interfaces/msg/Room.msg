@@ -19,3 +19,7 @@ uint32 point_count
 # Axis-aligned bounds of the room's points [m].
 geometry_msgs/Point bbox_min
 geometry_msgs/Point bbox_max
+
+# The room's outline on its storey's room map: for each piece of the room (most rooms have one,
+# the largest first), its outer boundary, then the boundaries of its holes.
+OutlineRing[] outline
