@@ -363,11 +363,13 @@ def test_malformed_las(tmp_path, suffix):
 
 # --- E57 ----------------------------------------------------------------------------------------
 
-def _e57_by_hand(path: Path, scans: list[tuple[dict, tuple | None]]) -> Path:
+def _e57_by_hand(path: Path, scans: list[tuple[dict, tuple | None]],
+                 scale: float | None = None) -> Path:
     """An E57 file written with libE57 itself (pye57's bindings), one data3D entry per scan.
 
     Each scan is (fields, pose): fields maps E57 point-field names to arrays (coordinates as
-    double, ``*InvalidState`` as integers 0-2); pose is (quaternion w x y z, translation) or
+    double, or as scaled integers of ``scale`` [m] as many scanners export them; intensity as
+    single; ``*InvalidState`` as integers 0-2); pose is (quaternion w x y z, translation) or
     None for a scan without a pose.
     """
     import uuid
@@ -393,6 +395,11 @@ def _e57_by_hand(path: Path, scans: list[tuple[dict, tuple | None]]) -> Path:
             for name in fields:
                 if name.endswith('InvalidState'):
                     prototype.set(name, libe57.IntegerNode(imf, 0, 0, 2))
+                elif name == 'intensity':
+                    prototype.set(name, libe57.FloatNode(imf, 0.0, libe57.E57_SINGLE, 0.0, 1.0))
+                elif scale is not None:
+                    prototype.set(name, libe57.ScaledIntegerNode(imf, 0, -10 ** 9, 10 ** 9,
+                                                                 scale, 0.0))
                 else:
                     prototype.set(name, libe57.FloatNode(imf, 0.0, libe57.E57_DOUBLE))
             points = libe57.CompressedVectorNode(imf, prototype, libe57.VectorNode(imf, True))
@@ -434,6 +441,15 @@ def test_e57_scans_are_moved_into_the_files_frame_by_their_poses(tmp_path, cloud
     # the upper-case extension too
     path.rename(tmp_path / 'FLOOR.E57')
     np.testing.assert_allclose(read_points(tmp_path / 'FLOOR.E57'), expected, rtol=0, atol=1e-9)
+
+
+def test_e57_scaled_integer_coordinates_and_other_fields(tmp_path, cloud):
+    # coordinates stored as integers of 1 mm and an intensity per point, as scanners export
+    millimetres = np.round(cloud * 1000.0) / 1000.0
+    fields = dict(zip(('cartesianX', 'cartesianY', 'cartesianZ'), millimetres.T))
+    fields['intensity'] = np.linspace(0.0, 1.0, len(cloud))
+    path = _e57_by_hand(tmp_path / 'mm.e57', [(fields, None)], scale=0.001)
+    np.testing.assert_allclose(read_points(path), millimetres, rtol=0, atol=1e-9)
 
 
 def test_e57_written_by_pye57_reads_back(tmp_path, cloud):
