@@ -124,6 +124,33 @@ def test_bag_round_trip(tmp_path, clouds, expected, storage):
     (_, pf_map), = outputs['/rooms/pf_map']
     assert pf_map.info.resolution == pytest.approx(seg.grid.voxel_size)
     assert np.asarray(pf_map.data).max() == 100
+    # the rooms with their outlines, as the node publishes them (the definitions travel
+    # in the bag: the reader has only the stock Jazzy types)
+    (_, listed), = outputs['/rooms/list']
+    assert [r.room_id for r in listed.rooms] == [r.room_id for r in seg.rooms]
+    for msg, room in zip(listed.rooms, seg.rooms):
+        assert msg.area_m2 == pytest.approx(room.area_m2)
+        area = 0.0
+        for ring in msg.outline:
+            x, y = (np.array([getattr(p, a) for p in ring.points]) for a in 'xy')
+            signed = 0.5 * (np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+            assert (signed < 0) == ring.hole
+            area += signed
+        assert area == pytest.approx(room.area_m2)
+
+
+def test_bag_without_the_interface_definitions_has_no_room_list(tmp_path, clouds, capsys,
+                                                                 monkeypatch):
+    # a machine where room_segmentation_interfaces is not built: the other topics are
+    # written and one note says why the list is missing
+    monkeypatch.setattr(bag_tools, 'interface_definitions', lambda: None)
+    in_bag = write_bag(tmp_path / 'in', clouds[-1:], 'sqlite3')
+    assert bag_tools.run_bag(bag_args(str(in_bag), '--topic', TOPIC)) == 0
+    assert set(read_outputs(tmp_path / 'in_rooms')) == set(bag_tools.OUTPUT_TOPICS) - {
+        '/rooms/list'}
+    notes = [line for line in capsys.readouterr().err.splitlines() if 'note' in line]
+    assert len(notes) == 1 and 'no /rooms/list' in notes[0]
+    assert 'scripts/build_interfaces.sh' in notes[0]
 
 
 def test_bag_with_y_up_cloud(tmp_path, clouds, expected):

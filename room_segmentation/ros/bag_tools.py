@@ -2,8 +2,9 @@
 
 ``bag`` needs no ROS installation: it reads rosbag2 (sqlite3 or mcap) and ROS 1 ``.bag`` files
 with the ``rosbags`` library, segments the last (or every Nth) PointCloud2 on a topic and
-writes ``/rooms/cloud``, ``/rooms/pf_map`` and ``/rooms/room_map`` (the messages the node
-publishes, same encodings, see :mod:`.conversions`) into a new rosbag2 that RViz
+writes ``/rooms/cloud``, ``/rooms/pf_map``, ``/rooms/room_map`` and ``/rooms/list`` (the
+messages the node publishes, same encodings, see :mod:`.conversions`; the list when the
+interface definitions are found) into a new rosbag2 that RViz
 (``ros2 bag play``) or Foxglove can open. The output is written in a temporary folder next to
 it and moved into place only when complete.
 
@@ -32,8 +33,12 @@ from room_segmentation.ros.pointcloud2 import CloudFormatError, cloud_to_xyz, la
 
 POINTCLOUD2 = 'sensor_msgs/msg/PointCloud2'
 OCCUPANCY_GRID = 'nav_msgs/msg/OccupancyGrid'
+ROOM_ARRAY = 'room_segmentation_interfaces/msg/RoomArray'
 OUTPUT_TOPICS = {'/rooms/cloud': POINTCLOUD2, '/rooms/pf_map': OCCUPANCY_GRID,
-                 '/rooms/room_map': OCCUPANCY_GRID}
+                 '/rooms/room_map': OCCUPANCY_GRID, '/rooms/list': ROOM_ARRAY}
+"""Topic -> message type of the output bag; ``/rooms/list`` only when the definitions of
+room_segmentation_interfaces are found (:func:`interface_definitions`)."""
+INTERFACE_MESSAGES = ('OutlineRing', 'Room', 'RoomArray')
 STORAGES = ('sqlite3', 'mcap')
 
 
@@ -90,9 +95,36 @@ def configure_replay_parser(parser: argparse.ArgumentParser) -> argparse.Argumen
 
 # --- reading ---------------------------------------------------------------------------------
 def _typestore() -> Any:
-    from rosbags.typesys import Stores, get_typestore
+    """The ROS 2 Jazzy type store, with room_segmentation_interfaces when it is found."""
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-    return get_typestore(Stores.ROS2_JAZZY)
+    store = get_typestore(Stores.ROS2_JAZZY)
+    definitions = interface_definitions()
+    if definitions is not None:
+        types: dict = {}
+        for name, text in definitions.items():
+            types.update(get_types_from_msg(text, name))
+        store.register(types)
+    return store
+
+
+def interface_definitions() -> dict[str, str] | None:
+    """``msgtype -> .msg text`` of room_segmentation_interfaces, or None when not found.
+
+    Read where the package is installed (``share/room_segmentation_interfaces/msg`` under
+    each ``AMENT_PREFIX_PATH`` entry or this interpreter's prefix, as rosidl installs it) or
+    from this repository's folder, so the bag tool needs no ROS runtime to write
+    ``/rooms/list``.
+    """
+    roots = [Path(p) / 'share' for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep)
+             if p] + [Path(sys.prefix) / 'share', Path(__file__).resolve().parents[2]]
+    for root in roots:
+        folder = root / 'room_segmentation_interfaces' / 'msg'
+        files = {n: folder / f'{n}.msg' for n in INTERFACE_MESSAGES}
+        if all(f.is_file() for f in files.values()):
+            return {f'room_segmentation_interfaces/msg/{n}': f.read_text()
+                    for n, f in files.items()}
+    return None
 
 
 def _open_reader(path: Path) -> Any:
@@ -158,11 +190,14 @@ def ros2_cloud(types: MsgTypes, msg: Any) -> Any:
 
 
 def segmentation_messages(types: MsgTypes, msg: Any, params: SegmentationParams,
-                          up_axis: str = 'z', map_storey: int = 0) -> tuple[dict[str, Any], Any]:
+                          up_axis: str = 'z', map_storey: int = 0,
+                          room_types: tuple | None = None) -> tuple[dict[str, Any], Any]:
     """Segment one cloud, every storey alone; the output messages by topic, and the result.
 
     The labelled cloud holds every storey; the two maps are those of storey ``map_storey``
-    (the nearest segmented one when it is not there), as the node publishes them.
+    (the nearest segmented one when it is not there), as the node publishes them. With
+    ``room_types`` (the Room, RoomArray and OutlineRing classes) ``/rooms/list`` too, every
+    room with its outline, as the node publishes it.
 
     Returns
     -------
@@ -182,11 +217,18 @@ def segmentation_messages(types: MsgTypes, msg: Any, params: SegmentationParams,
     labels = building.labels
     rgb = conversions.point_colours(labels)
     _, pf_map, room_map = conversions.storey_maps(types, header, building, map_storey, up_axis)
-    return {
+    messages = {
         '/rooms/cloud': labelled_cloud(types, header, points, labels, rgb),
         '/rooms/pf_map': pf_map,
         '/rooms/room_map': room_map,
-    }, building
+    }
+    if room_types is not None:
+        room_cls, room_array_cls, ring_cls = room_types
+        messages['/rooms/list'] = room_array_cls(
+            header=header, resolution=float(building.results[0][1].grid.voxel_size),
+            rooms=conversions.room_messages(room_cls, types.Point, building, up_axis,
+                                            ring_cls))
+    return messages, building
 
 
 # --- bag -------------------------------------------------------------------------------------
@@ -249,11 +291,20 @@ def _run_bag(args: argparse.Namespace) -> Path:
 
 def _segment_clouds(reader: Any, topic: str, indices: list[int], params: SegmentationParams,
                     up_axis: str, map_storey: int) -> Iterator[tuple[int, dict[str, Any]]]:
-    types = rosbags_types(_typestore())
+    store = _typestore()
+    types = rosbags_types(store)
+    room_types = (tuple(store.types[f'room_segmentation_interfaces/msg/{n}']
+                        for n in ('Room', 'RoomArray', 'OutlineRing'))
+                  if ROOM_ARRAY in store.types else None)
+    if room_types is None:
+        print('room-segmentation: note: the bag gets no /rooms/list: the message definitions'
+              ' of room_segmentation_interfaces were not found (build it:'
+              ' scripts/build_interfaces.sh, or source its colcon workspace)', file=sys.stderr)
     for k, stamp, msg in iter_clouds(reader, topic, indices):
         started = time.monotonic()
         try:
-            messages, seg = segmentation_messages(types, msg, params, up_axis, map_storey)
+            messages, seg = segmentation_messages(types, msg, params, up_axis, map_storey,
+                                                  room_types)
         except ValueError as exc:
             if len(indices) == 1:
                 raise
@@ -277,8 +328,9 @@ def _write_bag_atomically(out: Path, storage: str, results: list) -> None:
     try:
         with Writer(staging / out.name, version=Writer.VERSION_LATEST,
                     storage_plugin=plugin) as writer:
+            written = {topic for _, messages in results for topic in messages}
             conns = {topic: writer.add_connection(topic, msgtype, typestore=typestore)
-                     for topic, msgtype in OUTPUT_TOPICS.items()}
+                     for topic, msgtype in OUTPUT_TOPICS.items() if topic in written}
             for stamp, messages in results:
                 for topic, msg in messages.items():
                     raw = typestore.serialize_cdr(msg, OUTPUT_TOPICS[topic])
