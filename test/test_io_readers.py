@@ -518,3 +518,12 @@ def test_malformed_e57(tmp_path, cloud):
     flipped[len(good) // 3] ^= 0xFF                 # a page whose checksum no longer matches
     (tmp_path / 'flip.e57').write_bytes(bytes(flipped))
     assert 'checksum mismatch' in _message(tmp_path / 'flip.e57')
+
+
+def test_e57_without_pye57_is_one_line(tmp_path, cloud, monkeypatch):
+    import sys
+
+    xyz = ('cartesianX', 'cartesianY', 'cartesianZ')
+    path = _e57_by_hand(tmp_path / 'c.e57', [(dict(zip(xyz, cloud.T)), None)])
+    monkeypatch.setitem(sys.modules, 'pye57', None)            # import pye57 -> ImportError
+    assert 'reading E57 needs the pye57 package' in _message(path)

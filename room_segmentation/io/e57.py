@@ -43,9 +43,12 @@ def read_e57(path: str | Path) -> np.ndarray:
         that does not match), or a scan with neither the three cartesian nor the three
         spherical coordinates.
     """
-    import pye57
-    from pye57 import libe57
-
+    try:
+        import pye57
+        from pye57 import libe57
+    except ImportError as exc:                      # e.g. a platform without its wheels
+        raise PointCloudFormatError(f'{path}: reading E57 needs the pye57 package (pip install'
+                                    f' pye57): {exc}') from None
     with open(path, 'rb') as head:
         if head.read(len(SIGNATURE)) != SIGNATURE:
             raise PointCloudFormatError(f'{path}: not an E57 file (it does not start with '
