@@ -31,9 +31,10 @@ def room_features(segmentation) -> list[dict]:
     Returns
     -------
     list of dict
-        Each with a Polygon (one region) or MultiPolygon geometry: the room's cells on its
-        storey's room map, outer rings counter-clockwise and holes clockwise, closed (first
-        position repeated last), and properties ``room_id``, ``storey``, ``area_m2`` (that of
+        Each with a Polygon (one region) or MultiPolygon geometry (null for a room with no
+        cell on the map, RFC 7946 3.2): the room's cells on its storey's room map, outer
+        rings counter-clockwise and holes clockwise, closed (first position repeated last),
+        and properties ``room_id``, ``storey``, ``area_m2`` (that of
         the room map, which the polygons enclose exactly), ``point_count`` and ``floor_z``
         (the lowest point of the room [m]).
     """
@@ -45,10 +46,12 @@ def room_features(segmentation) -> list[dict]:
         for room in seg.rooms:
             polygons = [[_ring_coordinates(ring, grid) for ring in rings]
                         for rings in cell_polygons(seg.room_map == room.room_id)]
-            if not polygons:
-                continue
-            geometry = ({'type': 'Polygon', 'coordinates': polygons[0]} if len(polygons) == 1
-                        else {'type': 'MultiPolygon', 'coordinates': polygons})
+            if not polygons:                        # no cell on the room map: no outline
+                geometry = None
+            elif len(polygons) == 1:
+                geometry = {'type': 'Polygon', 'coordinates': polygons[0]}
+            else:
+                geometry = {'type': 'MultiPolygon', 'coordinates': polygons}
             features.append({
                 'type': 'Feature', 'id': int(room.room_id), 'geometry': geometry,
                 'properties': {'room_id': int(room.room_id), 'storey': int(storey),
