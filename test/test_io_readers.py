@@ -423,9 +423,14 @@ def _rotation(q) -> np.ndarray:
     return Quaternion(np.asarray(q, dtype=float)).normalised.rotation_matrix
 
 
-def test_e57_scans_are_moved_into_the_files_frame_by_their_poses(tmp_path, cloud):
+@pytest.mark.parametrize('chunk', [None, 7])
+def test_e57_scans_are_moved_into_the_files_frame_by_their_poses(tmp_path, cloud, chunk,
+                                                                 monkeypatch):
     # two stations of one floor: each scan in its own frame, its pose into the file's frame;
-    # a third scan has no pose (identity). The reader concatenates them in file order
+    # a third scan has no pose (identity). The reader puts them in file order, read in one
+    # chunk or in chunks of 7 points
+    if chunk is not None:
+        monkeypatch.setattr('room_segmentation.io.e57.CHUNK', chunk)
     a, b, c = cloud[:80], cloud[80:150], cloud[150:]
     q1 = np.array([np.cos(0.35), 0.0, 0.0, np.sin(0.35)])         # 40 deg about z
     q2 = np.array([0.9, 0.1, -0.2, 0.3])                            # not normalised
@@ -466,9 +471,11 @@ def test_e57_written_by_pye57_reads_back(tmp_path, cloud):
     np.testing.assert_allclose(read_points(tmp_path / 'w.e57'), expected, rtol=0, atol=1e-5)
 
 
-def test_e57_spherical_scan_and_points_without_a_return(tmp_path):
+def test_e57_spherical_scan_and_points_without_a_return(tmp_path, monkeypatch):
     # a terrestrial scanner's native grid: range, azimuth, elevation; state 1 (direction only)
-    # and 2 (no return) are NaN, so the points keep the file's order and count
+    # and 2 (no return) are NaN, so the points keep the file's order and count (read in
+    # chunks of 2 points: a chunk's states go with its points)
+    monkeypatch.setattr('room_segmentation.io.e57.CHUNK', 2)
     rng = np.array([2.0, 3.0, 4.0, 5.0, 1.0])
     azimuth = np.radians([90.0, 0.0, 180.0, 45.0, 10.0])
     elevation = np.radians([0.0, 30.0, -90.0, 0.0, 0.0])

@@ -18,6 +18,8 @@ CARTESIAN = ('cartesianX', 'cartesianY', 'cartesianZ')
 SPHERICAL = ('sphericalRange', 'sphericalAzimuth', 'sphericalElevation')
 SIGNATURE = b'ASTM-E57'
 """The first 8 bytes of every E57 file (ASTM E2807, 8.2)."""
+CHUNK = 1 << 20
+"""Points read per call of libE57's reader (its buffers: 1 M points x the fields)."""
 
 
 def read_e57(path: str | Path) -> np.ndarray:
@@ -55,18 +57,25 @@ def read_e57(path: str | Path) -> np.ndarray:
                                         f'the signature {SIGNATURE.decode()})')
     try:
         with pye57.E57(str(path)) as e57:
-            scans = [_read_scan(e57, k) for k in range(e57.scan_count)]
+            headers = [e57.get_header(k) for k in range(e57.scan_count)]
+            counts = [int(h.point_count) for h in headers]
+            points = np.empty((sum(counts), 3))     # filled scan by scan: no concatenation
+            start = 0
+            for k, (header, n) in enumerate(zip(headers, counts)):
+                _read_scan(e57, k, header, points[start:start + n])
+                start += n
     except libe57.E57Exception as exc:
         detail = str(exc).strip().splitlines()[0] if str(exc).strip() else 'E57Exception'
         raise PointCloudFormatError(f'{path}: unreadable E57 file: {detail}') from None
-    if not scans:
-        return np.zeros((0, 3))
-    return np.concatenate(scans)
+    return points
 
 
-def _read_scan(e57, index: int) -> np.ndarray:
-    """(M, 3) float64 points of scan ``index`` in the file's frame (invalid points NaN)."""
-    header = e57.get_header(index)
+def _read_scan(e57, index: int, header, out: np.ndarray) -> None:
+    """Scan ``index`` into ``out`` : (M, 3) float64 [m], in the file's frame (invalid: NaN).
+
+    Its coordinates are read in chunks of ``CHUNK`` points, so the scan needs no more than
+    ``out`` and one chunk of buffers.
+    """
     fields = set(header.point_fields)
     if set(CARTESIAN) <= fields:
         names, state = CARTESIAN, 'cartesianInvalidState'
@@ -77,19 +86,31 @@ def _read_scan(e57, index: int) -> np.ndarray:
             f'{e57.path}: scan {index} has neither cartesianX/Y/Z nor sphericalRange/Azimuth/'
             f'Elevation (its fields: {", ".join(sorted(fields)) or "none"})')
     wanted = list(names) + ([state] if state in fields else [])
-    data, buffers = e57.make_buffers(wanted, header.point_count)
-    if header.point_count:
-        header.points.reader(buffers).read()
-    a, b, c = (np.asarray(data[n], dtype=np.float64) for n in names)
-    if names is SPHERICAL:
-        xyz = spherical_to_cartesian(a, b, c)
-    else:
-        xyz = np.column_stack([a, b, c])
-    if state in data:
-        xyz[np.asarray(data[state]) != 0] = np.nan
-    if header.has_pose():
-        xyz = xyz @ quaternion_matrix(header.rotation).T + np.asarray(header.translation)
-    return xyz
+    n = len(out)
+    if n == 0:
+        return
+    pose = ((quaternion_matrix(header.rotation), np.asarray(header.translation, np.float64))
+            if header.has_pose() else None)
+    data, buffers = e57.make_buffers(wanted, min(n, CHUNK))
+    reader = header.points.reader(buffers)
+    try:
+        start = 0
+        while start < n:
+            got = int(reader.read())
+            if got <= 0:
+                raise PointCloudFormatError(f'{e57.path}: scan {index} ends after {start} of'
+                                            f' its {n} points')
+            part = out[start:start + got]
+            a, b, c = (np.asarray(data[name][:got], dtype=np.float64) for name in names)
+            part[:] = (spherical_to_cartesian(a, b, c) if names is SPHERICAL
+                       else np.column_stack([a, b, c]))
+            if state in data:
+                part[np.asarray(data[state][:got]) != 0] = np.nan
+            if pose is not None:
+                part[:] = part @ pose[0].T + pose[1]
+            start += got
+    finally:
+        reader.close()
 
 
 def spherical_to_cartesian(rng: np.ndarray, azimuth: np.ndarray,
