@@ -4,7 +4,13 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from room_segmentation.core.outlines import cell_polygons, cell_rings, contains, ring_area
+from room_segmentation.core.outlines import (
+    cell_polygons,
+    cell_rings,
+    contains,
+    label_polygons,
+    ring_area,
+)
 
 
 def _cells_inside(polygons, shape) -> np.ndarray:
@@ -68,3 +74,21 @@ def test_rings_by_hand():
     polygons = cell_polygons(nested)
     assert [[ring_area(r) for r in p] for p in polygons] == [[25.0, -9.0], [1.0]]
     assert cell_polygons(np.zeros((4, 4), dtype=bool)) == []
+
+
+def test_label_polygons_trace_each_label_in_its_box():
+    # every label of a random label map, traced in its bounding box, gives the polygons of
+    # its whole-map mask (corner units of the map); labels absent from the map are absent
+    rng = np.random.default_rng(9)
+    label_map = rng.integers(-1, 5, (23, 17))
+    label_map[label_map == 3] = -1
+    traced = label_polygons(label_map)
+    assert sorted(traced) == [0, 1, 2, 4]
+    for label, polygons in traced.items():
+        whole = cell_polygons(label_map == label)
+        assert len(polygons) == len(whole)
+        for got, want in zip(polygons, whole):
+            assert len(got) == len(want)
+            for a, b in zip(got, want):
+                np.testing.assert_array_equal(a, b)
+    assert label_polygons(np.full((3, 3), -1)) == {}

@@ -269,3 +269,30 @@ def test_rclpy_messages_and_parameter_descriptors():
     assert (desc.integer_range[0].from_value, desc.integer_range[0].to_value) == (1, 200)
     assert declared['input_qos_depth'][1].read_only
     assert "one of 'paper', 'persistence'" in declared['clustering'][1].description
+
+
+@pytest.mark.ros
+def test_a_room_off_the_room_map_gets_an_empty_outline_and_marker():
+    # a room with points but no cell on the room map (none of its stacks is interior): its
+    # Room message and its outline marker are empty, the other room's are not
+    from types import SimpleNamespace
+
+    from geometry_msgs.msg import Point
+    from std_msgs.msg import Header
+    from visualization_msgs.msg import Marker
+
+    from room_segmentation_interfaces.msg import OutlineRing
+    from room_segmentation_interfaces.msg import Room as RoomMsg
+
+    room_map = np.full((5, 5), -1)
+    room_map[1:3, 1:4] = 0
+    rooms = [Room(room_id=k, point_count=5, area_m2=a, centroid=np.ones(3),
+                  bbox_min=np.zeros(3), bbox_max=np.ones(3)) for k, a in ((0, 6 * 0.04), (1, 0))]
+    seg = SimpleNamespace(grid=VoxelGrid(np.zeros(3), 0.2, (5, 5, 3)), room_map=room_map,
+                          rooms=rooms)
+    messages = conversions.room_messages(RoomMsg, Point, seg, 'z', OutlineRing)
+    assert [len(m.outline) for m in messages] == [1, 0]
+    assert [len(r.points) for r in messages[0].outline] == [4]
+    markers = conversions.room_markers(Header(frame_id='map'), seg).markers
+    lines = {m.id: m for m in markers if m.type == Marker.LINE_LIST}
+    assert len(lines[0].points) == 8 and len(lines[1].points) == 0

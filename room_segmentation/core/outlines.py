@@ -150,3 +150,32 @@ def _cell_left_of_first_edge(ring: Ring) -> np.ndarray:
     step = (end - start) / np.abs(end - start).max()
     centre = start + 0.5 * step + 0.5 * np.array([-step[1], step[0]])
     return np.floor(centre).astype(np.int64)
+
+
+def label_polygons(label_map: np.ndarray) -> dict[int, list[list[Ring]]]:
+    """:func:`cell_polygons` of every label >= 0 of a label map, each traced in its own box.
+
+    Parameters
+    ----------
+    label_map : (nx, ny) int ndarray
+        A label per cell (the room map), -1 for none.
+
+    Returns
+    -------
+    dict of int -> list of list of (K, 2) float64 ndarray
+        Label -> its polygons in corner units of ``label_map`` (not of the box).
+    """
+    from scipy import ndimage
+
+    label_map = np.asarray(label_map)
+    out: dict[int, list[list[Ring]]] = {}
+    if not (label_map >= 0).any():
+        return out
+    boxes = ndimage.find_objects(np.where(label_map >= 0, label_map + 1, 0))
+    for label, box in enumerate(boxes):
+        if box is None:
+            continue
+        offset = np.array([box[0].start, box[1].start], dtype=np.float64)
+        out[label] = [[ring + offset for ring in rings]
+                      for rings in cell_polygons(label_map[box] == label)]
+    return out

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.outlines import cell_polygons
+from ..core.outlines import label_polygons
 from ..core.result import BuildingSegmentation
 
 DECIMALS = 4
@@ -43,9 +43,10 @@ def room_features(segmentation) -> list[dict]:
     features = []
     for storey, seg in results:
         grid = seg.grid
+        traced = label_polygons(seg.room_map)
         for room in seg.rooms:
             polygons = [[_ring_coordinates(ring, grid) for ring in rings]
-                        for rings in cell_polygons(seg.room_map == room.room_id)]
+                        for rings in traced.get(int(room.room_id), [])]
             if not polygons:                        # no cell on the room map: no outline
                 geometry = None
             elif len(polygons) == 1:

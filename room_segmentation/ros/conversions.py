@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from room_segmentation.core import BuildingSegmentation, Segmentation
-from room_segmentation.core.outlines import cell_polygons
+from room_segmentation.core.outlines import label_polygons
 from room_segmentation.io.axes import from_z_up
 
 ROOM_ID_OVERFLOW = 127
@@ -137,8 +137,8 @@ def room_messages(room_cls: Any, point_cls: Any, result: Segmentation | Building
                                                  ring_cls)]
 
 
-def outline_rings(seg: Segmentation, room: Any, up_axis: str = 'z') -> list[tuple[np.ndarray,
-                                                                                   bool]]:
+def outline_rings(seg: Segmentation, room: Any, up_axis: str = 'z',
+                  traced: dict | None = None) -> list[tuple[np.ndarray, bool]]:
     """The rings of a room's outline on its storey's room map, in the input frame.
 
     Parameters
@@ -147,6 +147,8 @@ def outline_rings(seg: Segmentation, room: Any, up_axis: str = 'z') -> list[tupl
         The room's storey.
     room : Room
     up_axis : {'z', 'y'}
+    traced : dict, optional
+        ``core.outlines.label_polygons(seg.room_map)``, when the caller traces every room.
 
     Returns
     -------
@@ -156,8 +158,9 @@ def outline_rings(seg: Segmentation, room: Any, up_axis: str = 'z') -> list[tupl
         then its holes (clockwise), the largest piece first (``core.outlines.cell_polygons``).
     """
     s = float(seg.grid.voxel_size)
+    traced = label_polygons(seg.room_map) if traced is None else traced
     out = []
-    for rings in cell_polygons(seg.room_map == room.room_id):
+    for rings in traced.get(int(room.room_id), []):
         for k, ring in enumerate(rings):
             xyz = np.empty((len(ring), 3))
             xyz[:, :2] = np.asarray(seg.grid.origin[:2], dtype=np.float64) + ring * s
@@ -169,11 +172,12 @@ def outline_rings(seg: Segmentation, room: Any, up_axis: str = 'z') -> list[tupl
 def _storey_room_messages(room_cls: Any, point_cls: Any, seg: Segmentation, storey: int,
                           up_axis: str, ring_cls: Any = None) -> list:
     out = []
+    traced = None if ring_cls is None else label_polygons(seg.room_map)
     for room in seg.rooms:
         outline = [] if ring_cls is None else [
             ring_cls(points=[point_cls(x=float(p[0]), y=float(p[1]), z=float(p[2]))
                              for p in xyz], hole=hole)
-            for xyz, hole in outline_rings(seg, room, up_axis)]
+            for xyz, hole in outline_rings(seg, room, up_axis, traced)]
         centroid = from_z_up(np.asarray(room.centroid, dtype=np.float64)[None], up_axis)[0]
         corners = from_z_up(np.stack([room.bbox_min, room.bbox_max]).astype(np.float64),
                             up_axis)
@@ -218,6 +222,7 @@ def _storey_markers(header: Any, seg: Segmentation, up_axis: str) -> list:
     markers = []
     colours = point_colours(np.array([r.room_id for r in seg.rooms], dtype=np.int64))
     s = float(seg.grid.voxel_size)
+    traced = label_polygons(seg.room_map)
     for room, rgb in zip(seg.rooms, colours):
         r, g, b = (float(c) / 255.0 for c in rgb)
         centre = from_z_up(np.asarray(room.centroid, dtype=np.float64)[None], up_axis)[0]
@@ -230,8 +235,9 @@ def _storey_markers(header: Any, seg: Segmentation, up_axis: str) -> list:
         text.color = ColorRGBA(r=1.0, g=1.0, b=1.0, a=1.0)
         markers.append(text)
 
-        xyz = np.concatenate([np.stack([ring, np.roll(ring, -1, axis=0)], axis=1)
-                              for ring, _ in outline_rings(seg, room, up_axis)]).reshape(-1, 3)
+        edges = [np.stack([ring, np.roll(ring, -1, axis=0)], axis=1)
+                 for ring, _ in outline_rings(seg, room, up_axis, traced)]
+        xyz = np.concatenate(edges).reshape(-1, 3) if edges else np.zeros((0, 3))
         outline = Marker(header=header, ns='room_outlines', id=int(room.room_id),
                          type=Marker.LINE_LIST, action=Marker.ADD,
                          points=[Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
