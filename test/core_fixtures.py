@@ -153,3 +153,20 @@ def box_surfaces(lo, hi, rng, step=0.1, faces=('floor', 'ceiling', 'walls')):
             parts.append(_grid_on_rectangle(origin, u, ez, step, rng, 0.005))
     return np.vstack(parts)
 
+
+
+def map_segmentation(grid, room_map, rooms):
+    """A Segmentation holding only a room map and its rooms (the 2D outputs' tests).
+
+    ``grid`` : VoxelGrid, ``room_map`` : (nx, ny) int, ``rooms`` : list of Room; the 3D
+    fields are empty.
+    """
+    from room_segmentation.core import Segmentation
+
+    room_map = np.asarray(room_map)
+    return Segmentation(labels=np.zeros(0, np.int32), grid=grid,
+                        pf_map=np.zeros(room_map.shape, np.float32), room_map=room_map,
+                        rooms=list(rooms), dominant_directions=np.eye(2, 3),
+                        interior_mask=np.zeros(room_map.shape + (1,), bool),
+                        busy=np.zeros(room_map.shape + (1,), bool),
+                        potential_field=np.zeros(room_map.shape + (1,), np.float32))

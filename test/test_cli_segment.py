@@ -77,7 +77,8 @@ def _png_size(path):
 def test_outlines_are_geojson_polygons_of_the_room_map(building, tmp_path):
     # each room's outline encloses its room-map cells: the shoelace area is area_m2 and the
     # room's points (away from the walls) fall inside it, in metres of the input frame
-    from room_segmentation.core.outlines import contains, ring_area
+    from room_segmentation.core.outlines import ring_area
+    from room_segmentation.simulation.geometry import points_in_polygon
 
     folder, points, gt = building
     for up, cloud in (('z', points), ('y', np.column_stack([points[:, 0], points[:, 2],
@@ -111,7 +112,7 @@ def test_outlines_are_geojson_polygons_of_the_room_map(building, tmp_path):
                 & (points[:, 0] < 9.5) & (points[:, 1] > 0.5) & (points[:, 1] < 3.5)
             inside = np.zeros(int(deep.sum()), dtype=bool)
             for ring in rings:
-                inside ^= contains(ring[:-1], plan[deep])
+                inside ^= points_in_polygon(plan[deep], ring[:-1])
             assert inside.mean() > 0.99
             # its room is inside the outline's box: 4-5 m by 3-4 m, about 20 m2 each
             lo, hi = rings[0].min(axis=0), rings[0].max(axis=0)

@@ -4,13 +4,8 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from room_segmentation.core.outlines import (
-    cell_polygons,
-    cell_rings,
-    contains,
-    label_polygons,
-    ring_area,
-)
+from room_segmentation.core.outlines import cell_polygons, cell_rings, label_polygons, ring_area
+from room_segmentation.simulation.geometry import points_in_polygon
 
 
 def _cells_inside(polygons, shape) -> np.ndarray:
@@ -20,7 +15,7 @@ def _cells_inside(polygons, shape) -> np.ndarray:
     inside = np.zeros(len(centres), dtype=bool)
     for rings in polygons:
         for ring in rings:
-            inside ^= contains(ring, centres)
+            inside ^= points_in_polygon(centres, ring)
     return inside.reshape(shape)
 
 

@@ -1,8 +1,8 @@
 """Room outlines as GeoJSON: geometry types, metres, closed rings, properties."""
 
 import json
-from types import SimpleNamespace
 
+from core_fixtures import map_segmentation
 import numpy as np
 
 from room_segmentation.core.result import Room, VoxelGrid
@@ -22,9 +22,8 @@ def test_polygon_with_a_hole_multipolygon_and_a_room_off_the_map(tmp_path):
     room_map[0:3, 0:3] = 0
     room_map[1, 1] = -1
     room_map[4, 0] = room_map[6:8, 2:4] = 1
-    seg = SimpleNamespace(grid=VoxelGrid(np.array([100.0, 200.0, 0.0]), 0.5, (8, 4, 6)),
-                          room_map=room_map,
-                          rooms=[_room(0, 8, 0.05), _room(1, 5, 0.1), _room(2, 0, 0.2)])
+    seg = map_segmentation(VoxelGrid(np.array([100.0, 200.0, 0.0]), 0.5, (8, 4, 6)), room_map,
+                           [_room(0, 8, 0.05), _room(1, 5, 0.1), _room(2, 0, 0.2)])
     features = room_features(seg)
     assert [f['id'] for f in features] == [0, 1, 2]
     block, pieces, off = (f['geometry'] for f in features)

@@ -20,6 +20,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from room_segmentation.core import SegmentationParams, segment_rooms, segment_storeys
+from room_segmentation.core.outlines import ring_area
 from room_segmentation.io.axes import from_z_up, to_z_up
 from room_segmentation.render.palette import room_colours
 from room_segmentation.ros import bag_tools
@@ -132,8 +133,7 @@ def test_bag_round_trip(tmp_path, clouds, expected, storage):
         assert msg.area_m2 == pytest.approx(room.area_m2)
         area = 0.0
         for ring in msg.outline:
-            x, y = (np.array([getattr(p, a) for p in ring.points]) for a in 'xy')
-            signed = 0.5 * (np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+            signed = ring_area([[p.x, p.y] for p in ring.points])
             assert (signed < 0) == ring.hole
             area += signed
         assert area == pytest.approx(room.area_m2)

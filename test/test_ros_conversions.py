@@ -201,14 +201,13 @@ def test_outline_rings_in_the_input_frame(up_axis):
     # floor at 0.3 m: its one ring has 6 corners, at the floor, in the input frame
     from types import SimpleNamespace
 
-    from room_segmentation.core.result import VoxelGrid
+    from core_fixtures import map_segmentation
 
     room_map = np.full((6, 5), -1)
     room_map[1:4, 1:3] = 2
     room_map[4, 1] = 2
     room_map[1, 3] = 5
-    seg = SimpleNamespace(grid=VoxelGrid(np.array([10.0, -2.0, 0.0]), 0.5, (6, 5, 4)),
-                          room_map=room_map)
+    seg = map_segmentation(VoxelGrid(np.array([10.0, -2.0, 0.0]), 0.5, (6, 5, 4)), room_map, [])
     room = SimpleNamespace(room_id=2, bbox_min=np.array([0.0, 0.0, 0.3]))
     (ring, hole), = conversions.outline_rings(seg, room, up_axis)
     assert not hole
@@ -275,8 +274,7 @@ def test_rclpy_messages_and_parameter_descriptors():
 def test_a_room_off_the_room_map_gets_an_empty_outline_and_marker():
     # a room with points but no cell on the room map (none of its stacks is interior): its
     # Room message and its outline marker are empty, the other room's are not
-    from types import SimpleNamespace
-
+    from core_fixtures import map_segmentation
     from geometry_msgs.msg import Point
     from std_msgs.msg import Header
     from visualization_msgs.msg import Marker
@@ -288,8 +286,7 @@ def test_a_room_off_the_room_map_gets_an_empty_outline_and_marker():
     room_map[1:3, 1:4] = 0
     rooms = [Room(room_id=k, point_count=5, area_m2=a, centroid=np.ones(3),
                   bbox_min=np.zeros(3), bbox_max=np.ones(3)) for k, a in ((0, 6 * 0.04), (1, 0))]
-    seg = SimpleNamespace(grid=VoxelGrid(np.zeros(3), 0.2, (5, 5, 3)), room_map=room_map,
-                          rooms=rooms)
+    seg = map_segmentation(VoxelGrid(np.zeros(3), 0.2, (5, 5, 3)), room_map, rooms)
     messages = conversions.room_messages(RoomMsg, Point, seg, 'z', OutlineRing)
     assert [len(m.outline) for m in messages] == [1, 0]
     assert [len(r.points) for r in messages[0].outline] == [4]

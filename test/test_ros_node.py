@@ -37,9 +37,11 @@ from sensor_msgs.msg import PointCloud2, PointField  # noqa: E402
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
 from room_segmentation.core import SegmentationParams, segment_rooms  # noqa: E402
+from room_segmentation.core.outlines import ring_area  # noqa: E402
 from room_segmentation.render.palette import room_colours  # noqa: E402
 from room_segmentation.ros.pointcloud2 import read_labelled_cloud  # noqa: E402
 from room_segmentation.simulation import make_demo_building  # noqa: E402
+from room_segmentation.simulation.geometry import points_in_polygon  # noqa: E402
 from room_segmentation_interfaces.msg import RoomArray  # noqa: E402
 from room_segmentation_interfaces.srv import GetRoomId  # noqa: E402
 
@@ -293,16 +295,10 @@ def _check_outline(msg, room, seg):
     for ring in msg.outline:
         xyz = np.array([[p.x, p.y, p.z] for p in ring.points])
         assert np.allclose(xyz[:, 2], room.bbox_min[2])       # at the room's floor
-        x, y = xyz[:, 0], xyz[:, 1]
-        signed = 0.5 * (np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+        signed = ring_area(xyz[:, :2])
         assert (signed < 0) == ring.hole                        # holes clockwise
         area += signed
-        x1, y1 = np.roll(x, -1), np.roll(y, -1)
-        px, py = centres[:, :1], centres[:, 1:]
-        crosses = (y > py) != (y1 > py)
-        with np.errstate(divide='ignore', invalid='ignore'):
-            at = x + (py - y) * (x1 - x) / (y1 - y)
-        inside ^= (crosses & (px < at)).sum(axis=1) % 2 == 1
+        inside ^= points_in_polygon(centres, xyz[:, :2])        # even-odd over the rings
     assert area == pytest.approx(room.area_m2)
     np.testing.assert_array_equal(inside.reshape(seg.room_map.shape),
                                   seg.room_map == room.room_id)

@@ -92,25 +92,10 @@ def _without_collinear(corners: np.ndarray) -> np.ndarray:
 
 
 def ring_area(ring: Ring) -> float:
-    """Signed area of a ring (shoelace): positive counter-clockwise [corner units^2]."""
+    """Signed area of a ring : (K, 2) (shoelace), positive counter-clockwise [its units^2]."""
+    ring = np.asarray(ring, dtype=np.float64)
     x, y = ring[:, 0], ring[:, 1]
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
-
-
-def contains(ring: Ring, points: np.ndarray) -> np.ndarray:
-    """Whether each of ``points`` : (M, 2) lies inside ``ring`` (even-odd crossing test).
-
-    Points on the ring's edges are not decided consistently; the cell centres tested here
-    never are.
-    """
-    points = np.asarray(points, dtype=np.float64)
-    x0, y0 = ring[:, 0], ring[:, 1]
-    x1, y1 = np.roll(x0, -1), np.roll(y0, -1)
-    px, py = points[:, :1], points[:, 1:2]
-    crosses = (y0 > py) != (y1 > py)
-    with np.errstate(divide='ignore', invalid='ignore'):
-        at = x0 + (py - y0) * (x1 - x0) / (y1 - y0)
-    return (crosses & (px < at)).sum(axis=1) % 2 == 1
 
 
 def cell_polygons(mask: np.ndarray) -> list[list[Ring]]:

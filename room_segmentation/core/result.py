@@ -202,6 +202,21 @@ class Segmentation:
         out[near] = self.room_map[ni[near], nj[near]]
         return out
 
+    @cached_property
+    def room_outlines(self) -> dict[int, list[list[np.ndarray]]]:
+        """Each room's outline on ``room_map`` in the plan of the z-up frame [m], traced once.
+
+        Room id -> its pieces, each ``[outer ring, hole ring, ...]`` of (K, 2) float64
+        corners: :func:`.outlines.label_polygons` (outer rings counter-clockwise, holes
+        clockwise, the largest piece first), moved to metres by the grid. A room with no
+        cell on the map has no entry.
+        """
+        from .outlines import label_polygons
+
+        origin, s = np.asarray(self.grid.origin[:2], dtype=np.float64), self.grid.voxel_size
+        return {room: [[origin + ring * s for ring in rings] for rings in pieces]
+                for room, pieces in label_polygons(self.room_map).items()}
+
     def room_by_id(self, room_id: int) -> Room | None:
         for room in self.rooms:
             if room.room_id == room_id:

@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.outlines import label_polygons
 from ..core.result import BuildingSegmentation
 
 DECIMALS = 4
@@ -42,11 +41,9 @@ def room_features(segmentation) -> list[dict]:
                else [(0, segmentation)])
     features = []
     for storey, seg in results:
-        grid = seg.grid
-        traced = label_polygons(seg.room_map)
         for room in seg.rooms:
-            polygons = [[_ring_coordinates(ring, grid) for ring in rings]
-                        for rings in traced.get(int(room.room_id), [])]
+            polygons = [[_closed_positions(ring) for ring in rings]
+                        for rings in seg.room_outlines.get(int(room.room_id), [])]
             if not polygons:                        # no cell on the room map: no outline
                 geometry = None
             elif len(polygons) == 1:
@@ -62,11 +59,9 @@ def room_features(segmentation) -> list[dict]:
     return features
 
 
-def _ring_coordinates(ring: np.ndarray, grid) -> list[list[float]]:
-    """A ring in corner units as closed GeoJSON positions [m]."""
-    xy = np.asarray(grid.origin[:2], dtype=np.float64) + ring * float(grid.voxel_size)
-    xy = np.round(np.vstack([xy, xy[:1]]), DECIMALS)
-    return xy.tolist()
+def _closed_positions(ring: np.ndarray) -> list[list[float]]:
+    """A ring (K, 2) [m] as closed GeoJSON positions (the first repeated last), rounded."""
+    return np.round(np.vstack([ring, ring[:1]]), DECIMALS).tolist()
 
 
 def write_room_outlines(path: str | Path, segmentation, up: str = 'z') -> None:

@@ -224,10 +224,9 @@ def segmentation_messages(types: MsgTypes, msg: Any, params: SegmentationParams,
     }
     if room_types is not None:
         room_cls, room_array_cls, ring_cls = room_types
-        messages['/rooms/list'] = room_array_cls(
-            header=header, resolution=float(building.results[0][1].grid.voxel_size),
-            rooms=conversions.room_messages(room_cls, types.Point, building, up_axis,
-                                            ring_cls))
+        messages['/rooms/list'] = conversions.room_array(
+            room_array_cls, header, building,
+            conversions.room_messages(room_cls, types.Point, building, up_axis, ring_cls))
     return messages, building
 
 

@@ -32,7 +32,6 @@ from typing import Any
 import numpy as np
 
 from room_segmentation.core import BuildingSegmentation, Segmentation
-from room_segmentation.core.outlines import label_polygons
 from room_segmentation.io.axes import from_z_up
 
 ROOM_ID_OVERFLOW = 127
@@ -137,8 +136,16 @@ def room_messages(room_cls: Any, point_cls: Any, result: Segmentation | Building
                                                  ring_cls)]
 
 
-def outline_rings(seg: Segmentation, room: Any, up_axis: str = 'z',
-                  traced: dict | None = None) -> list[tuple[np.ndarray, bool]]:
+def room_array(array_cls: Any, header: Any, result: Segmentation | BuildingSegmentation,
+               rooms: list) -> Any:
+    """``rooms/list``: room_segmentation_interfaces/RoomArray of the :func:`room_messages`."""
+    return array_cls(header=header,
+                     resolution=float(storey_results(result)[0][1].grid.voxel_size),
+                     rooms=rooms)
+
+
+def outline_rings(seg: Segmentation, room: Any,
+                  up_axis: str = 'z') -> list[tuple[np.ndarray, bool]]:
     """The rings of a room's outline on its storey's room map, in the input frame.
 
     Parameters
@@ -147,23 +154,19 @@ def outline_rings(seg: Segmentation, room: Any, up_axis: str = 'z',
         The room's storey.
     room : Room
     up_axis : {'z', 'y'}
-    traced : dict, optional
-        ``core.outlines.label_polygons(seg.room_map)``, when the caller traces every room.
 
     Returns
     -------
     list of ((K, 3) float64 ndarray [m], bool)
         Each ring's corners at the room's floor height (``bbox_min`` z of the z-up frame) and
         whether it bounds a hole: each piece's outer ring (counter-clockwise seen from above),
-        then its holes (clockwise), the largest piece first (``core.outlines.cell_polygons``).
+        then its holes (clockwise), the largest piece first (``Segmentation.room_outlines``).
     """
-    s = float(seg.grid.voxel_size)
-    traced = label_polygons(seg.room_map) if traced is None else traced
     out = []
-    for rings in traced.get(int(room.room_id), []):
+    for rings in seg.room_outlines.get(int(room.room_id), []):
         for k, ring in enumerate(rings):
             xyz = np.empty((len(ring), 3))
-            xyz[:, :2] = np.asarray(seg.grid.origin[:2], dtype=np.float64) + ring * s
+            xyz[:, :2] = ring
             xyz[:, 2] = float(room.bbox_min[2])
             out.append((from_z_up(xyz, up_axis), k > 0))
     return out
@@ -172,12 +175,11 @@ def outline_rings(seg: Segmentation, room: Any, up_axis: str = 'z',
 def _storey_room_messages(room_cls: Any, point_cls: Any, seg: Segmentation, storey: int,
                           up_axis: str, ring_cls: Any = None) -> list:
     out = []
-    traced = None if ring_cls is None else label_polygons(seg.room_map)
     for room in seg.rooms:
         outline = [] if ring_cls is None else [
             ring_cls(points=[point_cls(x=float(p[0]), y=float(p[1]), z=float(p[2]))
                              for p in xyz], hole=hole)
-            for xyz, hole in outline_rings(seg, room, up_axis, traced)]
+            for xyz, hole in outline_rings(seg, room, up_axis)]
         centroid = from_z_up(np.asarray(room.centroid, dtype=np.float64)[None], up_axis)[0]
         corners = from_z_up(np.stack([room.bbox_min, room.bbox_max]).astype(np.float64),
                             up_axis)
@@ -222,7 +224,6 @@ def _storey_markers(header: Any, seg: Segmentation, up_axis: str) -> list:
     markers = []
     colours = point_colours(np.array([r.room_id for r in seg.rooms], dtype=np.int64))
     s = float(seg.grid.voxel_size)
-    traced = label_polygons(seg.room_map)
     for room, rgb in zip(seg.rooms, colours):
         r, g, b = (float(c) / 255.0 for c in rgb)
         centre = from_z_up(np.asarray(room.centroid, dtype=np.float64)[None], up_axis)[0]
@@ -236,7 +237,7 @@ def _storey_markers(header: Any, seg: Segmentation, up_axis: str) -> list:
         markers.append(text)
 
         edges = [np.stack([ring, np.roll(ring, -1, axis=0)], axis=1)
-                 for ring, _ in outline_rings(seg, room, up_axis, traced)]
+                 for ring, _ in outline_rings(seg, room, up_axis)]
         xyz = np.concatenate(edges).reshape(-1, 3) if edges else np.zeros((0, 3))
         outline = Marker(header=header, ns='room_outlines', id=int(room.room_id),
                          type=Marker.LINE_LIST, action=Marker.ADD,

@@ -271,9 +271,8 @@ class RoomSegmentationNode(Node):
         self._pub_cloud.publish(labelled_cloud(t, header, points, labels, rgb))
         self._publish_maps(result, int(self._node_values['map_storey']))
         self._result = result
-        self._pub_rooms.publish(self._room_array_cls(
-            header=header, resolution=float(building.results[0][1].grid.voxel_size),
-            rooms=rooms))
+        self._pub_rooms.publish(conversions.room_array(self._room_array_cls, header, building,
+                                                       rooms))
         if self._node_values['publish_markers']:
             self._pub_markers.publish(conversions.room_markers(header, building, up_axis))
         return result

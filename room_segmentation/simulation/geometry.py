@@ -12,14 +12,9 @@ from dataclasses import dataclass
 from matplotlib.path import Path
 import numpy as np
 
+from ..core.outlines import ring_area as signed_area  # [m2] of a (K, 2) polygon, + if CCW
+
 _EPS = 1e-9
-
-
-def signed_area(polygon: np.ndarray) -> float:
-    """Signed area [m2] of ``polygon`` : (K, 2); positive when counter-clockwise."""
-    p = np.asarray(polygon, dtype=np.float64)
-    x, y = p[:, 0], p[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
 def as_ccw(polygon: np.ndarray) -> np.ndarray:
