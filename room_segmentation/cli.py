@@ -101,6 +101,9 @@ def _add_segment_parser(subparsers) -> None:
                    help='picture of the 2D room map')
     p.add_argument('--outlines', metavar='ROOMS.geojson', type=Path,
                    help="GeoJSON of every room's outline on the room map (metres, plan x, y)")
+    p.add_argument('--outline-tolerance', metavar='M', type=float, default=0.0,
+                   help='simplify the outlines within M metres, neighbouring rooms sharing '
+                        "their edges (default 0: the room map's cell edges exactly)")
     p.add_argument('--report', metavar='REPORT.json', type=Path,
                    help='rooms, timings, memory and parameters as JSON')
     p.add_argument('--config', metavar='PARAMS.yaml', type=Path,
@@ -179,6 +182,8 @@ class SegmentRun:
         Output files written.
     seconds : float
         Wall time of the whole command [s].
+    outline_tolerance : float [m]
+        Simplification of the written outlines (``--outline-tolerance``; 0 = exact).
     """
 
     points: np.ndarray
@@ -186,10 +191,12 @@ class SegmentRun:
     report: dict
     written: list[Path] = field(default_factory=list)
     seconds: float = 0.0
+    outline_tolerance: float = 0.0
 
 
 def _load_params(args: argparse.Namespace):
     from .core import SegmentationParams
+    from .core.result import OUTLINE_TOLERANCE
 
     try:
         params = (SegmentationParams.from_yaml(args.config) if args.config is not None
@@ -200,6 +207,9 @@ def _load_params(args: argparse.Namespace):
             params = params.replace(storey=args.storey)
     except ValueError as exc:
         raise CliError(exc, code=2) from None
+    if not OUTLINE_TOLERANCE.contains(args.outline_tolerance):
+        raise CliError(f'--outline-tolerance must be {OUTLINE_TOLERANCE.describe()}, got'
+                       f' {args.outline_tolerance:g}', code=2)
     return params
 
 
@@ -345,7 +355,8 @@ def _writers(run: SegmentRun) -> dict[str, Callable[[Path], None]]:
     writers = {
         'output': lambda path: write_labelled_ply(path, run.points, labels),
         'labels': lambda path: write_labels_npy(path, labels),
-        'outlines': lambda path: write_room_outlines(path, seg, run.report['input']['up_axis']),
+        'outlines': lambda path: write_room_outlines(path, seg, run.report['input']['up_axis'],
+                                                     run.outline_tolerance),
         'report': report,
     }
     pictures = {'pf_map': render_pf_map, 'room_map': render_room_map}
@@ -447,7 +458,7 @@ def segment_command(args: argparse.Namespace) -> SegmentRun:
                           {'read': read_seconds})
     write_start = time.perf_counter()
     report['total']['wall_seconds'] = round(write_start - start, 4)
-    run = SegmentRun(points, segmentation, report)
+    run = SegmentRun(points, segmentation, report, outline_tolerance=args.outline_tolerance)
     run.written = write_outputs(outputs, _writers(run))
     if run.written:
         log(f'wrote {len(run.written)} file(s): {time.perf_counter() - write_start:.2f} s')

@@ -104,6 +104,9 @@ def test_bad_input_exit_1(folder, name, content, fragment):
     (['--output', 'out/r.txt'], None, '--output out/r.txt: expected a .ply file'),
     (['--labels', 'out/r.ply'], None, '--labels out/r.ply: expected a .npy file'),
     (['--outlines', 'out/r.json'], None, '--outlines out/r.json: expected a .geojson file'),
+    (['--outline-tolerance', '-0.1'], None,
+     '--outline-tolerance must be a number in [0, 5], got -0.1'),
+    (['--outline-tolerance', 'nan'], None, '--outline-tolerance must be a number in [0, 5]'),
     (['--room-map', 'out/pf.png'], None, 'same file as --pf-map'),
     (['--bogus'], None, 'unrecognized arguments: --bogus'),
 ])

@@ -119,6 +119,37 @@ def test_outlines_are_geojson_polygons_of_the_room_map(building, tmp_path):
             assert 4.0 < hi[0] - lo[0] < 5.2 and 3.0 < hi[1] - lo[1] < 4.2
 
 
+def test_outline_tolerance_simplifies_the_geojson_and_neighbours_stay_apart(building, tmp_path):
+    from room_segmentation.core.outlines import ring_area
+    from room_segmentation.simulation.geometry import points_in_polygon
+
+    folder, points, _ = building
+    counts, areas = {}, {}
+    for tolerance in ('0', '0.4'):
+        out = tmp_path / f'{tolerance}.geojson'
+        assert cli.main(['segment', str(folder / 'building.ply'), '--outlines', str(out),
+                         '--outline-tolerance', tolerance, '--quiet']) == 0
+        collection = json.loads(out.read_text())
+        assert collection['properties']['outline_tolerance_m'] == float(tolerance)
+        rings = [[np.asarray(r)[:-1] for r in f['geometry']['coordinates']]
+                 for f in collection['features']]
+        counts[tolerance] = sum(len(r) for polygon in rings for r in polygon)
+        areas[tolerance] = [sum(ring_area(r) for r in polygon) for polygon in rings]
+        probes = np.random.default_rng(1).uniform(points[:, :2].min(0), points[:, :2].max(0),
+                                                  (5000, 2))
+        cover = np.zeros(len(probes), dtype=int)
+        for polygon in rings:
+            hit = np.zeros(len(probes), dtype=bool)
+            for ring in polygon:
+                hit ^= points_in_polygon(probes, ring)
+            cover += hit
+        assert cover.max() == 1                                 # the two rooms never overlap
+    assert counts['0.4'] < counts['0']
+    # the area moves by little: the wall between the rooms is shared, only the outer edge
+    # is straightened
+    assert np.allclose(areas['0.4'], areas['0'], rtol=0.05)
+
+
 def test_an_e57_of_two_scans_gives_the_labels_of_the_same_points_in_ply(building, tmp_path):
     # the building as two E57 scans (the first half of the points in a frame turned 180 deg
     # about z, with that pose; the rest without a pose): read back exactly, the same labels

@@ -153,6 +153,21 @@ def test_bag_without_the_interface_definitions_has_no_room_list(tmp_path, clouds
     assert 'scripts/build_interfaces.sh' in notes[0]
 
 
+def test_bag_outline_tolerance_writes_the_simplified_outlines(tmp_path, clouds, expected):
+    in_bag = write_bag(tmp_path / 'in', clouds[-1:], 'sqlite3')
+    assert bag_tools.run_bag(bag_args(str(in_bag), '--topic', TOPIC,
+                                      '--outline-tolerance', '0.3')) == 0
+    (_, listed), = read_outputs(tmp_path / 'in_rooms')['/rooms/list']
+    simplified = expected.room_outlines(0.3)
+    for msg, room in zip(listed.rooms, expected.rooms):
+        want = [ring for piece in simplified[room.room_id] for ring in piece]
+        got = [np.array([[p.x, p.y] for p in ring.points]) for ring in msg.outline]
+        assert len(got) == len(want) and all(np.allclose(a, b) for a, b in zip(got, want))
+    exact = sum(len(r) for pieces in expected.room_outlines().values() for rings in pieces
+                for r in rings)
+    assert sum(len(ring.points) for msg in listed.rooms for ring in msg.outline) < exact
+
+
 def test_bag_with_y_up_cloud(tmp_path, clouds, expected):
     """A y-up recording of the building: same labels, maps oriented into the input frame."""
     y_up = from_z_up(clouds[-1], 'y')
@@ -212,6 +227,8 @@ def test_bag_every_nth_skips_clouds_that_cannot_be_segmented(tmp_path, clouds, c
     (['--topic', '/chatter'], 'has type std_msgs/msg/String'),
     (['--topic', TOPIC, '--every', '0'], '--every must be >= 1'),
     (['--topic', TOPIC, '--map-storey', '-1'], '--map-storey must be >= 0'),
+    (['--topic', TOPIC, '--outline-tolerance', '-1'],
+     '--outline-tolerance must be a number in [0, 5], got -1'),
     (['--topic', TOPIC, '--output', 'in'], 'exists already'),
 ])
 def test_bag_errors_are_one_line_and_write_nothing(tmp_path, clouds, capsys, argv, message):

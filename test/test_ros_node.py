@@ -327,6 +327,49 @@ def test_get_room_id(session, building):
     assert same.room_id == int(seg.room_at(np.array([[x, y]]))[0])
 
 
+def test_outline_tolerance_republishes_the_rooms_with_simplified_outlines(session, building):
+    """Setting outline_tolerance republishes rooms/list and rooms/markers of the last result.
+
+    The outlines are the library's simplified ones; rooms/get_room_id answers with them too.
+    """
+    _, seg = building
+    probe = session['probe']
+
+    def rings_of(msg) -> list[np.ndarray]:
+        return [np.array([[p.x, p.y] for p in ring.points]) for ring in msg.outline]
+
+    exact_points = sum(len(m.points) for m in probe.received['markers'][-1].markers)
+    before = probe.counts()
+    try:
+        assert probe.set_parameter('outline_tolerance', 0.5).successful
+        assert probe.spin_until(lambda: len(probe.received['list']) > before['list']
+                                and len(probe.received['markers']) > before['markers'],
+                                timeout=10.0)
+        rooms = probe.received['list'][-1].rooms
+        simplified = seg.room_outlines(0.5)
+        for msg, room in zip(rooms, seg.rooms):
+            want = [ring for piece in simplified[room.room_id] for ring in piece]
+            got = rings_of(msg)
+            assert len(got) == len(want)
+            assert all(np.allclose(a, b) for a, b in zip(got, want))
+            assert msg.area_m2 == pytest.approx(room.area_m2)      # the cells' area, as before
+        assert sum(len(m.points) for m in probe.received['markers'][-1].markers) < exact_points
+        room = seg.rooms[0]
+        cells = np.argwhere(seg.room_map == room.room_id)
+        answer = probe.room_at(*seg.grid.cell_centres_xy(cells[len(cells) // 2][None])[0])
+        assert answer.found and all(np.allclose(a, b) for a, b in
+                                    zip(rings_of(answer.room), rings_of(rooms[0])))
+        refused = probe.set_parameter('outline_tolerance', -0.1)
+        assert not refused.successful and 'outline_tolerance' in refused.reason
+    finally:
+        before = probe.counts()
+        assert probe.set_parameter('outline_tolerance', 0.0).successful
+        assert probe.spin_until(lambda: len(probe.received['list']) > before['list'],
+                                timeout=10.0)
+    for msg, room in zip(probe.received['list'][-1].rooms, seg.rooms):
+        _check_outline(msg, room, seg)                          # exact again
+
+
 def test_get_room_id_next_to_a_room(session, building):
     """A point just off the room map (against a wall) gets the room beside it."""
     _, seg = building

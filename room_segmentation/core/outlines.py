@@ -1,9 +1,13 @@
 """Room outlines: the boundary of each room's cells on the 2D room map, as polygons.
 
 Not a stage of the paper: the room map of §3.3 (one cell per voxel stack) traced into the
-polygons a floor plan, a GIS or a facility-management tool reads. The polygons follow the cell
-edges exactly, so their area is the room's ``area_m2`` and a cell centre lies inside them iff
-the cell is the room's.
+polygons a floor plan, a GIS or a facility-management tool reads. By default the polygons follow
+the cell edges exactly, so their area is the room's ``area_m2`` and a cell centre lies inside
+them iff the cell is the room's. With a tolerance (:func:`label_polygons`), each stretch of
+boundary between two rooms (or a room and no room) is simplified once, by Douglas-Peucker, so
+that a wall at 30 deg is one edge instead of a staircase of cell steps, and the neighbours of a
+shared wall keep the same edge: no gap, no overlap, no crossing (a stretch whose simplification
+would cross another is kept exact).
 """
 
 from __future__ import annotations
@@ -31,6 +35,11 @@ def cell_rings(mask: np.ndarray) -> list[Ring]:
         Corners in corner units, collinear corners dropped. Outer boundaries run
         counter-clockwise (positive :func:`ring_area`), the boundaries of holes clockwise.
     """
+    return [_without_collinear(ring) for ring in _trace_rings(mask)]
+
+
+def _trace_rings(mask: np.ndarray) -> list[Ring]:
+    """The rings of :func:`cell_rings` with every corner they pass (unit steps), int-valued."""
     edges = _boundary_edges(np.asarray(mask, dtype=bool))
     outgoing: dict[tuple[int, int], list[int]] = {}
     for k, (x, y) in enumerate(edges[:, :2].tolist()):
@@ -47,7 +56,7 @@ def cell_rings(mask: np.ndarray) -> list[Ring]:
             x, y, dx, dy = (int(v) for v in edges[k])
             corners.append((x, y))
             k = _next_edge(outgoing[(x + dx, y + dy)], edges, dx, dy)
-        rings.append(_without_collinear(np.asarray(corners, dtype=np.float64)))
+        rings.append(np.asarray(corners, dtype=np.float64))
     return rings
 
 
@@ -112,13 +121,18 @@ def cell_polygons(mask: np.ndarray) -> list[list[Ring]]:
         hole, ... (clockwise)]``, the largest region first. The orientation is that of
         GeoJSON (RFC 7946, 3.1.6).
     """
+    return _polygons(mask, cell_rings)
+
+
+def _polygons(mask: np.ndarray, trace) -> list[list[Ring]]:
+    """:func:`cell_polygons` with the rings that ``trace(mask)`` gives (turns only or all)."""
     from scipy import ndimage
 
     mask = np.asarray(mask, dtype=bool)
     region, _ = ndimage.label(mask)                 # 4-connected, as the rings are
     polygons: dict[int, list[Ring]] = {}
     holes = []
-    for ring in cell_rings(mask):
+    for ring in trace(mask):
         owner = int(region[tuple(_cell_left_of_first_edge(ring))])
         if ring_area(ring) > 0:
             polygons.setdefault(owner, []).insert(0, ring)
@@ -137,13 +151,19 @@ def _cell_left_of_first_edge(ring: Ring) -> np.ndarray:
     return np.floor(centre).astype(np.int64)
 
 
-def label_polygons(label_map: np.ndarray) -> dict[int, list[list[Ring]]]:
+def label_polygons(label_map: np.ndarray,
+                   tolerance: float = 0.0) -> dict[int, list[list[Ring]]]:
     """:func:`cell_polygons` of every label >= 0 of a label map, each traced in its own box.
 
     Parameters
     ----------
     label_map : (nx, ny) int ndarray
         A label per cell (the room map), -1 for none.
+    tolerance : float [cells]
+        0: the exact cell outlines. Above 0: every stretch of boundary between two labels is
+        simplified once, within this distance of its cell corners
+        (:func:`.outline_simplification.simplify_polygons`), so that neighbouring labels share
+        their edges; the polygons then no longer enclose exactly the label's cells.
 
     Returns
     -------
@@ -156,11 +176,16 @@ def label_polygons(label_map: np.ndarray) -> dict[int, list[list[Ring]]]:
     out: dict[int, list[list[Ring]]] = {}
     if not (label_map >= 0).any():
         return out
+    trace = cell_rings if tolerance <= 0 else _trace_rings
     boxes = ndimage.find_objects(np.where(label_map >= 0, label_map + 1, 0))
     for label, box in enumerate(boxes):
         if box is None:
             continue
         offset = np.array([box[0].start, box[1].start], dtype=np.float64)
         out[label] = [[ring + offset for ring in rings]
-                      for rings in cell_polygons(label_map[box] == label)]
+                      for rings in _polygons(label_map[box] == label, trace)]
+    if tolerance > 0:
+        from .outline_simplification import simplify_polygons
+
+        out = simplify_polygons(label_map, out, tolerance)
     return out

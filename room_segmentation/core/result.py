@@ -8,13 +8,17 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .params import SegmentationParams
+from .params import Interval, SegmentationParams
 
 if TYPE_CHECKING:
     from .storeys import Storeys
 
 QUERY_TOLERANCE = 0.3
 """Default reach [m] of a room query off the room map (the node's ``query_tolerance``)."""
+
+OUTLINE_TOLERANCE = Interval(float, 0.0, 5.0)
+"""Allowed simplification tolerance [m] of the room outlines (``--outline-tolerance``, the
+node's ``outline_tolerance``; :meth:`Segmentation.room_outlines`); 0 = exact cell edges."""
 
 
 class SegmentationError(ValueError):
@@ -163,6 +167,7 @@ class Segmentation:
     stages: list[StageReport] = field(default_factory=list)
     params: SegmentationParams = field(default_factory=SegmentationParams)
     warnings: list[str] = field(default_factory=list)
+    _outlines: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
     def n_rooms(self) -> int:
@@ -202,20 +207,35 @@ class Segmentation:
         out[near] = self.room_map[ni[near], nj[near]]
         return out
 
-    @cached_property
-    def room_outlines(self) -> dict[int, list[list[np.ndarray]]]:
+    def room_outlines(self, tolerance: float = 0.0) -> dict[int, list[list[np.ndarray]]]:
         """Each room's outline on ``room_map`` in the plan of the z-up frame [m], traced once.
 
-        Room id -> its pieces, each ``[outer ring, hole ring, ...]`` of (K, 2) float64
-        corners: :func:`.outlines.label_polygons` (outer rings counter-clockwise, holes
-        clockwise, the largest piece first), moved to metres by the grid. A room with no
-        cell on the map has no entry.
+        Parameters
+        ----------
+        tolerance : float [m]
+            0: the outlines follow the room map's cell edges exactly (their area is
+            ``area_m2``). Above 0: each stretch of boundary is simplified within this distance
+            of its cell corners, shared by the rooms on both sides
+            (:mod:`.outline_simplification`).
+
+        Returns
+        -------
+        dict of int -> list of list of (K, 2) float64 ndarray [m]
+            Room id -> its pieces, each ``[outer ring, hole ring, ...]``:
+            :func:`.outlines.label_polygons` (outer rings counter-clockwise, holes clockwise,
+            the largest piece first), moved to metres by the grid. A room with no cell on the
+            map has no entry.
         """
         from .outlines import label_polygons
 
-        origin, s = np.asarray(self.grid.origin[:2], dtype=np.float64), self.grid.voxel_size
-        return {room: [[origin + ring * s for ring in rings] for rings in pieces]
-                for room, pieces in label_polygons(self.room_map).items()}
+        key = float(tolerance)
+        if key not in self._outlines:
+            origin = np.asarray(self.grid.origin[:2], dtype=np.float64)
+            s = self.grid.voxel_size
+            self._outlines[key] = {
+                room: [[origin + ring * s for ring in rings] for rings in pieces]
+                for room, pieces in label_polygons(self.room_map, key / s).items()}
+        return self._outlines[key]
 
     def room_by_id(self, room_id: int) -> Room | None:
         for room in self.rooms:

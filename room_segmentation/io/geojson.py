@@ -19,13 +19,18 @@ DECIMALS = 4
 """Coordinates are rounded to 0.1 mm."""
 
 
-def room_features(segmentation) -> list[dict]:
+def room_features(segmentation, tolerance: float = 0.0) -> list[dict]:
     """One GeoJSON Feature per room of a Segmentation or a BuildingSegmentation.
 
     Parameters
     ----------
     segmentation : Segmentation or BuildingSegmentation
         In the z-up frame.
+    tolerance : float [m]
+        0: the polygons follow the room map's cell edges exactly. Above 0: each stretch of
+        boundary is simplified within this distance, neighbouring rooms sharing their edges
+        (``Segmentation.room_outlines``); the polygons' area then differs a little from
+        ``area_m2``.
 
     Returns
     -------
@@ -34,7 +39,7 @@ def room_features(segmentation) -> list[dict]:
         cell on the map, RFC 7946 3.2): the room's cells on its storey's room map, outer
         rings counter-clockwise and holes clockwise, closed (first position repeated last),
         and properties ``room_id``, ``storey``, ``area_m2`` (that of
-        the room map, which the polygons enclose exactly), ``point_count`` and ``floor_z``
+        the room map, which the exact polygons enclose), ``point_count`` and ``floor_z``
         (the lowest point of the room [m]).
     """
     results = (segmentation.results if isinstance(segmentation, BuildingSegmentation)
@@ -43,7 +48,7 @@ def room_features(segmentation) -> list[dict]:
     for storey, seg in results:
         for room in seg.rooms:
             polygons = [[_closed_positions(ring) for ring in rings]
-                        for rings in seg.room_outlines.get(int(room.room_id), [])]
+                        for rings in seg.room_outlines(tolerance).get(int(room.room_id), [])]
             if not polygons:                        # no cell on the room map: no outline
                 geometry = None
             elif len(polygons) == 1:
@@ -64,7 +69,8 @@ def _closed_positions(ring: np.ndarray) -> list[list[float]]:
     return np.round(np.vstack([ring, ring[:1]]), DECIMALS).tolist()
 
 
-def write_room_outlines(path: str | Path, segmentation, up: str = 'z') -> None:
+def write_room_outlines(path: str | Path, segmentation, up: str = 'z',
+                        tolerance: float = 0.0) -> None:
     """Write the rooms' outlines as a GeoJSON FeatureCollection (see :func:`room_features`).
 
     Parameters
@@ -73,13 +79,16 @@ def write_room_outlines(path: str | Path, segmentation, up: str = 'z') -> None:
     segmentation : Segmentation or BuildingSegmentation
     up : {'z', 'y'}
         The up axis of the input, named in the collection's properties.
+    tolerance : float [m]
+        See :func:`room_features`; written in the collection's properties.
     """
     frame = 'input x, y' if up == 'z' else 'input x, -z (the input is y-up)'
     collection = {
         'type': 'FeatureCollection',
         'properties': {'coordinate_units': 'm', 'coordinate_frame': frame,
+                       'outline_tolerance_m': float(tolerance),
                        'generator': 'room_segmentation'},
-        'features': room_features(segmentation),
+        'features': room_features(segmentation, tolerance),
     }
     Path(path).write_text(json.dumps(collection, separators=(',', ':'), allow_nan=False)
                           + '\n')

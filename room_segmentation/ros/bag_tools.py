@@ -26,6 +26,7 @@ from typing import Any, Iterator
 import numpy as np
 
 from room_segmentation.core import SegmentationParams, segment_storeys
+from room_segmentation.core.result import OUTLINE_TOLERANCE
 from room_segmentation.io.axes import UP_AXES, to_z_up
 from room_segmentation.ros import conversions
 from room_segmentation.ros.msg_types import MsgTypes, rosbags_types
@@ -38,7 +39,9 @@ OUTPUT_TOPICS = {'/rooms/cloud': POINTCLOUD2, '/rooms/pf_map': OCCUPANCY_GRID,
                  '/rooms/room_map': OCCUPANCY_GRID, '/rooms/list': ROOM_ARRAY}
 """Topic -> message type of the output bag; ``/rooms/list`` only when the definitions of
 room_segmentation_interfaces are found (:func:`interface_definitions`)."""
-INTERFACE_MESSAGES = ('OutlineRing', 'Room', 'RoomArray')
+INTERFACE_MESSAGES = ('Room', 'RoomArray', 'OutlineRing')
+"""The messages of room_segmentation_interfaces the bag tool writes, in the order
+:func:`segmentation_messages` takes their classes (``room_types``)."""
 STORAGES = ('sqlite3', 'mcap')
 
 
@@ -70,6 +73,10 @@ def configure_bag_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentPa
                         help='a cloud of several storeys: write the PF map and room map of'
                              ' storey K (0 = lowest, the default; the nearest segmented one'
                              ' when K is not there); the labelled cloud holds every storey')
+    parser.add_argument('--outline-tolerance', type=float, default=0.0, metavar='M',
+                        help='simplify the room outlines of /rooms/list within M metres,'
+                             ' neighbouring rooms sharing their edges (default 0: the room'
+                             " map's cell edges), as the node's outline_tolerance")
     return parser
 
 
@@ -95,7 +102,10 @@ def configure_replay_parser(parser: argparse.ArgumentParser) -> argparse.Argumen
 
 # --- reading ---------------------------------------------------------------------------------
 def _typestore() -> Any:
-    """The ROS 2 Jazzy type store, with room_segmentation_interfaces when it is found."""
+    """The ROS 2 Jazzy type store, with room_segmentation_interfaces when it is found.
+
+    Made once per command and passed on: it reads and registers the interface definitions.
+    """
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
     store = get_typestore(Stores.ROS2_JAZZY)
@@ -127,12 +137,12 @@ def interface_definitions() -> dict[str, str] | None:
     return None
 
 
-def _open_reader(path: Path) -> Any:
+def _open_reader(path: Path, store: Any) -> Any:
     from rosbags.highlevel import AnyReader, AnyReaderError
 
     if not path.exists():
         raise BagError(f'{path}: no such file or folder')
-    reader = AnyReader([path], default_typestore=_typestore())
+    reader = AnyReader([path], default_typestore=store)
     try:
         reader.open()
     except (AnyReaderError, OSError, ValueError) as exc:
@@ -191,13 +201,15 @@ def ros2_cloud(types: MsgTypes, msg: Any) -> Any:
 
 def segmentation_messages(types: MsgTypes, msg: Any, params: SegmentationParams,
                           up_axis: str = 'z', map_storey: int = 0,
-                          room_types: tuple | None = None) -> tuple[dict[str, Any], Any]:
+                          room_types: tuple | None = None,
+                          outline_tolerance: float = 0.0) -> tuple[dict[str, Any], Any]:
     """Segment one cloud, every storey alone; the output messages by topic, and the result.
 
     The labelled cloud holds every storey; the two maps are those of storey ``map_storey``
     (the nearest segmented one when it is not there), as the node publishes them. With
     ``room_types`` (the Room, RoomArray and OutlineRing classes) ``/rooms/list`` too, every
-    room with its outline, as the node publishes it.
+    room with its outline (simplified within ``outline_tolerance`` [m]), as the node
+    publishes it.
 
     Returns
     -------
@@ -226,7 +238,8 @@ def segmentation_messages(types: MsgTypes, msg: Any, params: SegmentationParams,
         room_cls, room_array_cls, ring_cls = room_types
         messages['/rooms/list'] = conversions.room_array(
             room_array_cls, header, building,
-            conversions.room_messages(room_cls, types.Point, building, up_axis, ring_cls))
+            conversions.room_messages(room_cls, types.Point, building, up_axis, ring_cls,
+                                      outline_tolerance))
     return messages, building
 
 
@@ -265,6 +278,9 @@ def _run_bag(args: argparse.Namespace) -> Path:
         raise BagError(f'--every must be >= 1, got {args.every}')
     if args.map_storey < 0:
         raise BagError(f'--map-storey must be >= 0, got {args.map_storey}')
+    if not OUTLINE_TOLERANCE.contains(args.outline_tolerance):
+        raise BagError(f'--outline-tolerance must be {OUTLINE_TOLERANCE.describe()}, got'
+                       f' {args.outline_tolerance:g}')
     out = Path(args.output) if args.output else _default_output(in_bag)
     if out.exists():
         raise BagError(f'{out} exists already; remove it or pass another --output')
@@ -272,28 +288,29 @@ def _run_bag(args: argparse.Namespace) -> Path:
         raise BagError(f'folder {out.parent} does not exist')
     params = _load_params(args.config)
     storage = args.storage or _input_storage(in_bag)
-    reader = _open_reader(in_bag)
+    store = _typestore()
+    reader = _open_reader(in_bag, store)
     try:
         count = sum(c.msgcount for c in _connections(reader, args.topic))
         indices = selected_indices(count, args.every)
         if not indices:
             raise BagError(f'topic {args.topic} has no messages')
-        results = list(_segment_clouds(reader, args.topic, indices, params, args.up,
-                                       args.map_storey))
+        results = list(_segment_clouds(reader, store, args.topic, indices, params, args.up,
+                                       args.map_storey, args.outline_tolerance))
     finally:
         reader.close()
     if not results:
         raise BagError('no cloud could be segmented')
-    _write_bag_atomically(out, storage, results)
+    _write_bag_atomically(out, storage, results, store)
     return out
 
 
-def _segment_clouds(reader: Any, topic: str, indices: list[int], params: SegmentationParams,
-                    up_axis: str, map_storey: int) -> Iterator[tuple[int, dict[str, Any]]]:
-    store = _typestore()
+def _segment_clouds(reader: Any, store: Any, topic: str, indices: list[int],
+                    params: SegmentationParams, up_axis: str, map_storey: int,
+                    outline_tolerance: float) -> Iterator[tuple[int, dict[str, Any]]]:
     types = rosbags_types(store)
     room_types = (tuple(store.types[f'room_segmentation_interfaces/msg/{n}']
-                        for n in ('Room', 'RoomArray', 'OutlineRing'))
+                        for n in INTERFACE_MESSAGES)
                   if ROOM_ARRAY in store.types else None)
     if room_types is None:
         print('room-segmentation: note: the bag gets no /rooms/list: the message definitions'
@@ -303,7 +320,7 @@ def _segment_clouds(reader: Any, topic: str, indices: list[int], params: Segment
         started = time.monotonic()
         try:
             messages, seg = segmentation_messages(types, msg, params, up_axis, map_storey,
-                                                  room_types)
+                                                  room_types, outline_tolerance)
         except ValueError as exc:
             if len(indices) == 1:
                 raise
@@ -318,10 +335,9 @@ def _segment_clouds(reader: Any, topic: str, indices: list[int], params: Segment
         yield stamp, messages
 
 
-def _write_bag_atomically(out: Path, storage: str, results: list) -> None:
+def _write_bag_atomically(out: Path, storage: str, results: list, typestore: Any) -> None:
     from rosbags.rosbag2 import StoragePlugin, Writer
 
-    typestore = _typestore()
     plugin = StoragePlugin.MCAP if storage == 'mcap' else StoragePlugin.SQLITE3
     staging = Path(tempfile.mkdtemp(prefix=f'.{out.name}.', dir=out.parent))
     try:
@@ -367,7 +383,7 @@ def _replay(args: argparse.Namespace) -> int:
 
     typestore = _typestore()
     types = rosbags_types(typestore)
-    reader = _open_reader(Path(args.in_bag))
+    reader = _open_reader(Path(args.in_bag), typestore)
     context = rclpy.Context()
     rclpy.init(args=[], context=context)
     try:

@@ -125,15 +125,15 @@ def storey_results(result: Segmentation | BuildingSegmentation) -> list[tuple[in
 
 
 def room_messages(room_cls: Any, point_cls: Any, result: Segmentation | BuildingSegmentation,
-                  up_axis: str = 'z', ring_cls: Any = None) -> list:
+                  up_axis: str = 'z', ring_cls: Any = None, tolerance: float = 0.0) -> list:
     """room_segmentation_interfaces/Room for every room of every storey, in the input frame.
 
     With ``ring_cls`` (room_segmentation_interfaces/OutlineRing) each Room gets its
-    ``outline`` (:func:`outline_rings`).
+    ``outline`` (:func:`outline_rings`, simplified within ``tolerance`` [m]).
     """
     return [message for k, seg in storey_results(result)
             for message in _storey_room_messages(room_cls, point_cls, seg, k, up_axis,
-                                                 ring_cls)]
+                                                 ring_cls, tolerance)]
 
 
 def room_array(array_cls: Any, header: Any, result: Segmentation | BuildingSegmentation,
@@ -144,8 +144,8 @@ def room_array(array_cls: Any, header: Any, result: Segmentation | BuildingSegme
                      rooms=rooms)
 
 
-def outline_rings(seg: Segmentation, room: Any,
-                  up_axis: str = 'z') -> list[tuple[np.ndarray, bool]]:
+def outline_rings(seg: Segmentation, room: Any, up_axis: str = 'z',
+                  tolerance: float = 0.0) -> list[tuple[np.ndarray, bool]]:
     """The rings of a room's outline on its storey's room map, in the input frame.
 
     Parameters
@@ -154,6 +154,9 @@ def outline_rings(seg: Segmentation, room: Any,
         The room's storey.
     room : Room
     up_axis : {'z', 'y'}
+    tolerance : float [m]
+        0: the room map's cell edges; above 0: simplified, the rings of neighbouring rooms
+        sharing their edges (``Segmentation.room_outlines``).
 
     Returns
     -------
@@ -163,7 +166,7 @@ def outline_rings(seg: Segmentation, room: Any,
         then its holes (clockwise), the largest piece first (``Segmentation.room_outlines``).
     """
     out = []
-    for rings in seg.room_outlines.get(int(room.room_id), []):
+    for rings in seg.room_outlines(tolerance).get(int(room.room_id), []):
         for k, ring in enumerate(rings):
             xyz = np.empty((len(ring), 3))
             xyz[:, :2] = ring
@@ -173,13 +176,13 @@ def outline_rings(seg: Segmentation, room: Any,
 
 
 def _storey_room_messages(room_cls: Any, point_cls: Any, seg: Segmentation, storey: int,
-                          up_axis: str, ring_cls: Any = None) -> list:
+                          up_axis: str, ring_cls: Any = None, tolerance: float = 0.0) -> list:
     out = []
     for room in seg.rooms:
         outline = [] if ring_cls is None else [
             ring_cls(points=[point_cls(x=float(p[0]), y=float(p[1]), z=float(p[2]))
                              for p in xyz], hole=hole)
-            for xyz, hole in outline_rings(seg, room, up_axis)]
+            for xyz, hole in outline_rings(seg, room, up_axis, tolerance)]
         centroid = from_z_up(np.asarray(room.centroid, dtype=np.float64)[None], up_axis)[0]
         corners = from_z_up(np.stack([room.bbox_min, room.bbox_max]).astype(np.float64),
                             up_axis)
@@ -196,7 +199,7 @@ def _storey_room_messages(room_cls: Any, point_cls: Any, seg: Segmentation, stor
 
 
 def room_markers(header: Any, result: Segmentation | BuildingSegmentation,
-                 up_axis: str = 'z') -> Any:
+                 up_axis: str = 'z', tolerance: float = 0.0) -> Any:
     """``rooms/markers``: the room id as text at each centroid and each room's outline.
 
     The outline is a LINE_LIST of the edges of the room's outline rings (:func:`outline_rings`,
@@ -211,11 +214,12 @@ def room_markers(header: Any, result: Segmentation | BuildingSegmentation,
 
     markers = [Marker(header=header, ns='rooms', id=0, action=Marker.DELETEALL)]
     for _, seg in storey_results(result):
-        markers += _storey_markers(header, seg, up_axis)
+        markers += _storey_markers(header, seg, up_axis, tolerance)
     return MarkerArray(markers=markers)
 
 
-def _storey_markers(header: Any, seg: Segmentation, up_axis: str) -> list:
+def _storey_markers(header: Any, seg: Segmentation, up_axis: str,
+                    tolerance: float = 0.0) -> list:
     """The text and outline markers of the rooms of one storey's result."""
     from geometry_msgs.msg import Point
     from std_msgs.msg import ColorRGBA
@@ -237,7 +241,7 @@ def _storey_markers(header: Any, seg: Segmentation, up_axis: str) -> list:
         markers.append(text)
 
         edges = [np.stack([ring, np.roll(ring, -1, axis=0)], axis=1)
-                 for ring, _ in outline_rings(seg, room, up_axis)]
+                 for ring, _ in outline_rings(seg, room, up_axis, tolerance)]
         xyz = np.concatenate(edges).reshape(-1, 3) if edges else np.zeros((0, 3))
         outline = Marker(header=header, ns='room_outlines', id=int(room.room_id),
                          type=Marker.LINE_LIST, action=Marker.ADD,

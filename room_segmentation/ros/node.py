@@ -126,6 +126,7 @@ class RoomSegmentationNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self._result: _Result | None = None
+        self._publish_lock = threading.Lock()  # the worker and parameter changes both publish
         self._last_cloud: Any = None
         self._mailbox = _LatestCloud()
         self._make_interfaces()
@@ -196,8 +197,12 @@ class RoomSegmentationNode(Node):
             self.get_logger().info(
                 f'parameters changed ({", ".join(changed)}): re-segmenting the last cloud')
             self._mailbox.put(self._last_cloud)
-        elif 'map_storey' in node and self._result is not None:
-            self._publish_maps(self._result, int(node['map_storey']))
+        elif self._result is not None:
+            with self._publish_lock:
+                if 'map_storey' in node:
+                    self._publish_maps(self._result, int(node['map_storey']))
+                if 'outline_tolerance' in node:
+                    self._publish_rooms(self._result)
         return SetParametersResult(successful=True)
 
     # --- input and worker -----------------------------------------------------------------
@@ -263,19 +268,30 @@ class RoomSegmentationNode(Node):
                 f'room ids above {conversions.ROOM_ID_OVERFLOW - 1} are stored as'
                 f' {conversions.ROOM_ID_OVERFLOW} in rooms/room_map; use rooms/cloud or'
                 ' rooms/get_room_id for exact ids')
-        rooms = conversions.room_messages(self._room_cls, t.Point, building, up_axis,
-                                          self._ring_cls)
-        result = _Result(building, header, up_axis, {r.room_id: r for r in rooms})
+        result = _Result(building, header, up_axis, {})
         labels = building.labels
         rgb = conversions.point_colours(labels)
-        self._pub_cloud.publish(labelled_cloud(t, header, points, labels, rgb))
-        self._publish_maps(result, int(self._node_values['map_storey']))
-        self._result = result
-        self._pub_rooms.publish(conversions.room_array(self._room_array_cls, header, building,
-                                                       rooms))
-        if self._node_values['publish_markers']:
-            self._pub_markers.publish(conversions.room_markers(header, building, up_axis))
+        with self._publish_lock:
+            self._pub_cloud.publish(labelled_cloud(t, header, points, labels, rgb))
+            self._publish_maps(result, int(self._node_values['map_storey']))
+            self._publish_rooms(result)
+            self._result = result
         return result
+
+    def _publish_rooms(self, result: _Result) -> None:
+        """rooms/list and rooms/markers of ``result``, outlines within ``outline_tolerance``.
+
+        The Room messages are also those that rooms/get_room_id answers with.
+        """
+        tolerance = float(self._node_values['outline_tolerance'])
+        rooms = conversions.room_messages(self._room_cls, self._types.Point, result.building,
+                                          result.up_axis, self._ring_cls, tolerance)
+        result.rooms = {r.room_id: r for r in rooms}
+        self._pub_rooms.publish(conversions.room_array(self._room_array_cls, result.header,
+                                                       result.building, rooms))
+        if self._node_values['publish_markers']:
+            self._pub_markers.publish(conversions.room_markers(
+                result.header, result.building, result.up_axis, tolerance))
 
     def _publish_maps(self, result: _Result, map_storey: int) -> None:
         """Publish rooms/pf_map and rooms/room_map of storey ``map_storey`` (or the nearest)."""

@@ -16,7 +16,7 @@ from typing import Any
 
 from room_segmentation.core import SegmentationParams
 from room_segmentation.core.params import Boolean, Interval, Options
-from room_segmentation.core.result import QUERY_TOLERANCE
+from room_segmentation.core.result import OUTLINE_TOLERANCE, QUERY_TOLERANCE
 
 INT64_MIN, INT64_MAX = -2**63, 2**63 - 1
 
@@ -61,6 +61,12 @@ NODE_PARAMETERS: dict[str, NodeParameter] = {
         'A rooms/get_room_id point whose room-map cell is in no room gets the room of the'
         ' nearest room cell within this distance [m]: the room map stops about a voxel short'
         ' of walls and of furniture up to the ceiling; 0 = the cell only.'),
+    'outline_tolerance': NodeParameter(
+        0.0, OUTLINE_TOLERANCE,
+        'Room outlines in rooms/list, rooms/get_room_id and rooms/markers: 0 = the cell edges'
+        ' of the room map exactly; above 0 [m], each stretch of boundary between two rooms is'
+        ' simplified within this distance, both rooms sharing its edges. Setting it'
+        ' republishes rooms/list and rooms/markers of the last result.'),
 }
 """Node-only parameters (they are listed in ``core.params.NODE_ONLY_KEYS`` for the YAML loader)."""
 
