@@ -120,17 +120,14 @@ def gate_shares(points: np.ndarray, params) -> tuple[float, ...]:
     height, reach, max_gap = floor_step_voxels(params)
     found = interior._missing_floor(busy, height, reach)
     lifted = float('nan') if found is None else float(found[2])
-    normals, positions = directions.estimate_normals(
-        pts, params.normal_radius, params.normal_max_nn, params.direction_max_samples,
-        with_positions=True)
-    dom = directions._directions_of_normals(normals, params,
+    found = directions.cloud_normals(                       # as the pipeline reads them
+        pts, params, partial(voxel_grid.occupied_at, grid, occupied))
+    dom = directions._directions_of_normals(found.normals, params,
                                             np.random.default_rng(params.random_seed))
     inside = interior._floor_inside_walls(busy, height, reach, dom[0], max_gap)
     empty = float('nan') if inside is None else float(inside[2])
-    surface, where = directions.surface_normals(            # as the pipeline reads them
-        normals, positions, partial(voxel_grid.occupied_at, grid, occupied))
-    share = directions.up_axis_shares(surface)
-    planes = directions.largest_planes(surface, where)
+    share = directions.up_axis_shares(found.surface)
+    planes = directions.largest_planes(found.surface, found.where)
     laid = lay_floors(busy, dom[0], float(share[2]), params).inside_walls
     return (lifted, float(share[2]), float(share[:2].max()), float(planes[2]),
             float(planes[:2].max()), empty, float(laid))

@@ -12,6 +12,7 @@ the same surfaces give the same directions whatever the order or the precision o
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 
@@ -460,15 +461,41 @@ def directions_and_up_share(points: np.ndarray, params, rng: np.random.Generator
         Share of the normals within ``UP_CONE_DEG`` of z (:func:`up_axis_shares`; 0 without
         normals): under ``UP_MIN_SHARE`` the cloud has neither floor nor ceiling.
     """
-    normals, positions = estimate_normals(points, params.normal_radius, params.normal_max_nn,
-                                          params.direction_max_samples, with_positions=True)
-    surface, where = surface_normals(normals, positions, on_surface)
-    up_share = float(up_axis_shares(surface)[2]) if len(surface) else 0.0
+    found = cloud_normals(points, params, on_surface)
+    up_share = float(up_axis_shares(found.surface)[2]) if len(found.surface) else 0.0
     if warn is not None:
-        message = up_axis_warning(surface, where)
+        message = up_axis_warning(found.surface, found.where)
         if message is not None:
             warn(message)
-    return _directions_of_normals(normals, params, rng), up_share
+    return _directions_of_normals(found.normals, params, rng), up_share
+
+
+class CloudNormals(NamedTuple):
+    """The normals of §3.1 and those of them that the up-axis cues read."""
+
+    normals: np.ndarray
+    """(M, 3) every normal estimated (dom1 and dom2 read these)."""
+    surface: np.ndarray
+    """(M', 3) those on sampled surfaces (:func:`up_axis_shares`, :func:`up_axis_warning`)."""
+    where: np.ndarray
+    """(M', 3) [m] where each of ``surface`` lies."""
+
+
+def cloud_normals(points: np.ndarray, params,
+                  on_surface: Callable[[np.ndarray], np.ndarray] | None = None) -> CloudNormals:
+    """The normals of ``points`` as §3.1 estimates them, and those ``on_surface`` keeps.
+
+    Parameters
+    ----------
+    points : (N, 3) float ndarray [m]
+    params : SegmentationParams
+        ``normal_radius``, ``normal_max_nn``, ``direction_max_samples``.
+    on_surface : callable, optional
+        See :func:`directions_and_up_share`; None keeps every normal.
+    """
+    normals, positions = estimate_normals(points, params.normal_radius, params.normal_max_nn,
+                                          params.direction_max_samples, with_positions=True)
+    return CloudNormals(normals, *surface_normals(normals, positions, on_surface))
 
 
 def surface_normals(normals: np.ndarray, positions: np.ndarray,

@@ -403,11 +403,8 @@ def check_up_axis(points: np.ndarray, params: SegmentationParams) -> str | None:
         pts, on_surface = voxel_grid.finite_points(points)[0], None
     if len(pts) == 0:
         return None
-    normals, positions = directions.estimate_normals(
-        pts, params.normal_radius, params.normal_max_nn, params.direction_max_samples,
-        with_positions=True)
-    return directions.up_axis_warning(*directions.surface_normals(normals, positions,
-                                                                  on_surface))
+    found = directions.cloud_normals(pts, params, on_surface)
+    return directions.up_axis_warning(found.surface, found.where)
 
 
 def segment_storeys(points: np.ndarray, params: SegmentationParams | None = None,
