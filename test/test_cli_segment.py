@@ -218,6 +218,8 @@ def test_segment_writes_every_output_consistently(building):
         np.testing.assert_allclose(room['centroid'], points[labels == room['id']].mean(0),
                                    atol=1e-3)
         assert room['area_m2'] > 0
+        assert room['height_m'] == pytest.approx(2.6, abs=0.03)           # 2.6 m rooms
+        assert room['volume_m3'] == pytest.approx(2.6 * room['area_m2'], rel=0.03)
     assert report['labelled_point_count'] == int((labels >= 0).sum())
     assert report['input'] == {'path': 'building.ply', 'point_count': len(points),
                                'finite_point_count': len(points), 'up_axis': 'z'}

@@ -128,7 +128,7 @@ def test_result_contract(two_rooms):
                                              * seg.grid.voxel_size ** 2)
     names = [s.name for s in seg.stages]
     assert names == ['voxelization', 'vertical_morphology', 'dominant_directions', 'interior',
-                     'potential_field', 'visibility', 'clustering', 'labeling']
+                     'potential_field', 'visibility', 'clustering', 'labeling', 'room_facts']
     np.testing.assert_allclose(np.abs(seg.dominant_directions @ [1.0, 0.0, 0.0]).max(), 1.0,
                                atol=0.01)
 
@@ -242,7 +242,7 @@ def test_progress_gets_one_line_per_stage():
     points, _ = two_room_cloud(seed=1, step=0.08)
     lines = []
     segment_rooms(points, PERSISTENCE, progress=lines.append)
-    assert len(lines) == 8 and all('\n' not in line for line in lines)
+    assert len(lines) == 9 and all('\n' not in line for line in lines)
     assert lines[0].startswith('voxelization: ')
 
 

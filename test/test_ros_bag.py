@@ -131,6 +131,8 @@ def test_bag_round_trip(tmp_path, clouds, expected, storage):
     assert [r.room_id for r in listed.rooms] == [r.room_id for r in seg.rooms]
     for msg, room in zip(listed.rooms, seg.rooms):
         assert msg.area_m2 == pytest.approx(room.area_m2)
+        assert msg.height_m == pytest.approx(room.height_m)
+        assert msg.volume_m3 == pytest.approx(room.volume_m3)
         area = 0.0
         for ring in msg.outline:
             signed = ring_area([[p.x, p.y] for p in ring.points])

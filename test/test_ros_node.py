@@ -274,6 +274,8 @@ def test_room_list_and_markers(session, building):
         assert msg.area_m2 == pytest.approx(room.area_m2)
         assert msg.centroid.x == pytest.approx(room.centroid[0])
         assert msg.bbox_max.z == pytest.approx(room.bbox_max[2])
+        assert msg.height_m == pytest.approx(room.height_m)    # the clear height and
+        assert msg.volume_m3 == pytest.approx(room.volume_m3)  # volume of core.heights
     markers = received['markers'][-1].markers
     assert markers[0].action == Marker.DELETEALL
     texts = {m.id: m.text for m in markers if m.type == Marker.TEXT_VIEW_FACING}

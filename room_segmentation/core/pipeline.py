@@ -27,6 +27,7 @@ from . import (
     voxel_grid,
     wall_lines,
 )
+from .heights import RoomHeights, room_heights, tall_rooms_warning
 from .params import SegmentationParams
 from .result import (
     BuildingSegmentation,
@@ -176,7 +177,14 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
                                                   params.busy_max_distance)
         labels = np.full(len(keep), -1, dtype=np.int32)
         labels[keep] = labeling.label_points(voxel_labels, point_voxel)
-        rooms = _room_facts(pts, labels[keep], room_map, s)
+
+    with prof.stage('room_facts'):
+        heights = room_heights(pts[:, 2], point_voxel, interior_mask, occupied, room_map, s)
+        rooms = _room_facts(pts, labels[keep], room_map, s, heights)
+        line = tall_rooms_warning(np.array([r.height_m for r in rooms]),
+                                  np.array([r.area_m2 for r in rooms]))
+        if line is not None:
+            warnings.append(line)
 
     return Segmentation(labels=labels, grid=grid, pf_map=pf_map, room_map=room_map,
                         rooms=rooms, dominant_directions=dom, interior_mask=interior_mask,
@@ -568,8 +576,8 @@ def _superpixel_visibility(busy, grid, cells, top_z, superpixel, cell_pf, params
 
 
 def _room_facts(points: np.ndarray, labels: np.ndarray, room_map: np.ndarray,
-                voxel_size: float) -> list[Room]:
-    """Per-room point count, floor area, centroid and bounds.
+                voxel_size: float, heights: RoomHeights) -> list[Room]:
+    """Per-room point count, floor area, centroid, bounds, clear height and volume.
 
     Unbuffered per-label reductions (``ufunc.at``), three passes per axis over the points, not
     one pass over all points per room (a 3e7-point floor has dozens of rooms).
@@ -596,5 +604,6 @@ def _room_facts(points: np.ndarray, labels: np.ndarray, room_map: np.ndarray,
             centroid = lo = hi = np.full(3, np.nan)
         rooms.append(Room(room_id=int(rid), point_count=n,
                           area_m2=float(area[rid]) * voxel_size ** 2, centroid=centroid,
-                          bbox_min=lo, bbox_max=hi))
+                          bbox_min=lo, bbox_max=hi, height_m=float(heights.height_m[rid]),
+                          volume_m3=float(heights.volume_m3[rid])))
     return rooms

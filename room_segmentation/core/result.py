@@ -90,6 +90,11 @@ class Room:
         Mean of the room's points.
     bbox_min, bbox_max : (3,) ndarray [m]
         Axis-aligned bounds of the room's points.
+    height_m : float [m]
+        Clear height: the median over the room's cells of ceiling minus floor
+        (:mod:`.heights`); NaN when neither was seen.
+    volume_m3 : float [m3]
+        Volume between the room's floor and its ceiling (:mod:`.heights`); NaN as above.
     """
 
     room_id: int
@@ -98,6 +103,8 @@ class Room:
     centroid: np.ndarray
     bbox_min: np.ndarray
     bbox_max: np.ndarray
+    height_m: float = float('nan')
+    volume_m3: float = float('nan')
 
     def to_dict(self) -> dict:
         return {
@@ -107,6 +114,8 @@ class Room:
             'centroid': [round(float(v), 4) for v in self.centroid],
             'bbox_min': [round(float(v), 4) for v in self.bbox_min],
             'bbox_max': [round(float(v), 4) for v in self.bbox_max],
+            'height_m': round(float(self.height_m), 4),
+            'volume_m3': round(float(self.volume_m3), 4),
         }
 
 
@@ -152,7 +161,8 @@ class Segmentation:
         Parameters used.
     warnings : list of str
         One line each about the input that the result may suffer from (a cloud that may lie
-        on its side, or has nothing facing up: :func:`.directions.up_axis_warning`).
+        on its side, or has nothing facing up: :func:`.directions.up_axis_warning`; rooms so
+        high that the cloud may be in feet: :func:`.heights.tall_rooms_warning`).
     """
 
     labels: np.ndarray

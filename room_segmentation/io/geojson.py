@@ -39,8 +39,9 @@ def room_features(segmentation, tolerance: float = 0.0) -> list[dict]:
         cell on the map, RFC 7946 3.2): the room's cells on its storey's room map, outer
         rings counter-clockwise and holes clockwise, closed (first position repeated last),
         and properties ``room_id``, ``storey``, ``area_m2`` (that of
-        the room map, which the exact polygons enclose), ``point_count`` and ``floor_z``
-        (the lowest point of the room [m]).
+        the room map, which the exact polygons enclose), ``point_count``, ``floor_z``
+        (the lowest point of the room [m]), ``height_m`` (clear height) and ``volume_m3``
+        (``core.heights``; null when the floor or the ceiling was not seen).
     """
     results = (segmentation.results if isinstance(segmentation, BuildingSegmentation)
                else [(0, segmentation)])
@@ -60,8 +61,15 @@ def room_features(segmentation, tolerance: float = 0.0) -> list[dict]:
                 'properties': {'room_id': int(room.room_id), 'storey': int(storey),
                                'area_m2': round(float(room.area_m2), 4),
                                'point_count': int(room.point_count),
-                               'floor_z': round(float(room.bbox_min[2]), DECIMALS)}})
+                               'floor_z': round(float(room.bbox_min[2]), DECIMALS),
+                               'height_m': _finite(room.height_m),
+                               'volume_m3': _finite(room.volume_m3)}})
     return features
+
+
+def _finite(value: float) -> float | None:
+    """``value`` rounded, or None (JSON null) when it is not finite."""
+    return round(float(value), DECIMALS) if np.isfinite(value) else None
 
 
 def _closed_positions(ring: np.ndarray) -> list[list[float]]:

@@ -194,6 +194,7 @@ def _storey_room_messages(room_cls: Any, point_cls: Any, seg: Segmentation, stor
             point_count=int(room.point_count),
             bbox_min=point_cls(x=float(lo[0]), y=float(lo[1]), z=float(lo[2])),
             bbox_max=point_cls(x=float(hi[0]), y=float(hi[1]), z=float(hi[2])),
+            height_m=float(room.height_m), volume_m3=float(room.volume_m3),
             **({} if ring_cls is None else {'outline': outline})))
     return out
 

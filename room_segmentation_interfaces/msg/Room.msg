@@ -20,6 +20,11 @@ uint32 point_count
 geometry_msgs/Point bbox_min
 geometry_msgs/Point bbox_max
 
+# Clear height: the median over the room's map cells of its ceiling above its floor [m]; and
+# the volume between floor and ceiling [m^3]. NaN when the floor or the ceiling was not seen.
+float64 height_m
+float64 volume_m3
+
 # The room's outline on its storey's room map: for each piece of the room (most rooms have one,
 # the largest first), its outer boundary, then the boundaries of its holes.
 OutlineRing[] outline

@@ -1,0 +1,161 @@
+"""Room heights and volumes: the floor and ceiling over each cell of a room (not in the paper).
+
+A facility manager reads a room's clear height and volume next to its floor area. The interior
+of §3.1 gives, in each stack, the free space between a floor and a ceiling: its lowest interior
+voxel sits on the floor voxel and its highest under the ceiling voxel. The floor and ceiling
+heights of a cell are the mean height of the points in those two busy voxels (the surface
+points, to a few cm; a noise point elsewhere in the stack does not count). Per room:
+
+* ``floor_z`` = the median floor height over its cells, ``height_m`` = the median over its
+  cells of (ceiling - ``floor_z``): the clear height, under a sloped ceiling the median one;
+* ``volume_m3`` = the sum over its cells of (ceiling - ``floor_z``) x cell area, the median
+  height standing in for cells whose ceiling was not seen. Furniture does not reduce it: the
+  room's volume is that between its floor and its ceiling.
+
+A cloud of more than ``MAX_POINTS`` points is read one point in k for this (a mean per voxel
+needs few points).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+MAX_POINTS = 2_000_000
+"""At most about this many points (every k-th of a larger cloud) give the surface heights: a
+mean per voxel needs few, and 3e7 points would take 3 s instead of 0.3 s."""
+
+
+class RoomHeights(NamedTuple):
+    """Per room id (index): floor height, clear height and volume; NaN where unknown."""
+
+    floor_z: np.ndarray
+    """(R,) float64 [m]: median floor height over the room's cells."""
+    height_m: np.ndarray
+    """(R,) float64 [m]: median clear height over the room's cells."""
+    volume_m3: np.ndarray
+    """(R,) float64 [m3]: volume between the floor and the ceiling."""
+
+
+def room_heights(z: np.ndarray, point_voxel: np.ndarray, interior_mask: np.ndarray,
+                 occupied: np.ndarray, room_map: np.ndarray, voxel_size: float) -> RoomHeights:
+    """Floor height, clear height and volume of every room of ``room_map``.
+
+    Parameters
+    ----------
+    z : (M,) float ndarray [m]
+        Height of each kept point.
+    point_voxel : (M,) int ndarray
+        Linear voxel index of each point in the grid of ``interior_mask``.
+    interior_mask, occupied : (nx, ny, nz) bool ndarray
+        Interior free voxels (§3.1) and voxels holding points.
+    room_map : (nx, ny) int ndarray
+        Room id per cell, -1 for none.
+    voxel_size : float [m]
+
+    Returns
+    -------
+    RoomHeights
+        Arrays indexed by room id (``room_map.max() + 1`` entries).
+    """
+    nx, ny, nz = interior_mask.shape
+    n_rooms = int(room_map.max()) + 1 if room_map.size else 0
+    floor_k, ceiling_k = _floor_and_ceiling_voxels(interior_mask, occupied)
+    step = max(1, len(z) // MAX_POINTS)            # every step-th point: a mean per voxel
+    z, point_voxel = z[::step], point_voxel[::step]
+    cell = point_voxel // nz
+    k = point_voxel - cell * nz
+    floor_z = _mean_height_in(z, cell, k, floor_k)
+    ceiling_z = _mean_height_in(z, cell, k, ceiling_k)
+    del cell, k
+    rooms = room_map.ravel()
+    out = RoomHeights(*(np.full(n_rooms, np.nan) for _ in range(3)))
+    cell_area = voxel_size ** 2
+    order = np.argsort(rooms, kind='stable')
+    bounds = np.searchsorted(rooms[order], np.arange(n_rooms + 1))
+    for rid in range(n_rooms):
+        cells = order[bounds[rid]:bounds[rid + 1]]
+        if len(cells) == 0:
+            continue
+        floors = floor_z[cells]
+        floors = floors[np.isfinite(floors)]
+        if len(floors) == 0:
+            continue
+        base = float(np.median(floors))
+        heights = ceiling_z[cells] - base
+        seen = np.isfinite(heights) & (heights > 0)
+        if not seen.any():
+            continue
+        median = float(np.median(heights[seen]))
+        out.floor_z[rid], out.height_m[rid] = base, median
+        out.volume_m3[rid] = cell_area * (heights[seen].sum() + median * (~seen).sum())
+    return out
+
+
+def _floor_and_ceiling_voxels(interior_mask: np.ndarray,
+                              occupied: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(nx * ny,) int: the busy voxel layer under each stack's interior and over it, -1 if none.
+
+    The floor voxel is right under the lowest interior voxel, the ceiling voxel right over the
+    highest; either must hold points, else it is -1 (a ceiling the scan did not reach).
+    """
+    nx, ny, nz = interior_mask.shape
+    has = interior_mask.any(axis=2).ravel()
+    low = np.argmax(interior_mask, axis=2).ravel() - 1
+    high = nz - np.argmax(interior_mask[:, :, ::-1], axis=2).ravel()
+    flat_occupied = occupied.reshape(nx * ny, nz)
+    cells = np.arange(nx * ny)
+    floor = np.where(has & (low >= 0), low, -1)
+    ceiling = np.where(has & (high < nz), high, -1)
+    for k in (floor, ceiling):
+        ok = k >= 0
+        k[ok] = np.where(flat_occupied[cells[ok], k[ok]], k[ok], -1)
+    return floor, ceiling
+
+
+def _mean_height_in(z: np.ndarray, cell: np.ndarray, k: np.ndarray,
+                    layer: np.ndarray) -> np.ndarray:
+    """(nx * ny,) float: mean ``z`` of the points in voxel ``layer[c]`` of each cell c (NaN).
+
+    ``cell`` and ``k`` are each point's stack (flat x, y index) and voxel layer.
+    """
+    inside = k == layer[cell]
+    total = np.bincount(cell[inside], weights=z[inside], minlength=len(layer))
+    count = np.bincount(cell[inside], minlength=len(layer))
+    with np.errstate(invalid='ignore', divide='ignore'):
+        mean = total / count
+    mean[count == 0] = np.nan
+    return mean
+
+
+TALL_ROOM_M = 6.0
+"""Median clear height [m] above which the rooms may be in feet (:func:`tall_rooms_warning`)."""
+
+
+def tall_rooms_warning(height_m: np.ndarray, area_m2: np.ndarray) -> str | None:
+    """A one-line warning when the rooms are so high that the coordinates may be in feet.
+
+    Parameters
+    ----------
+    height_m, area_m2 : (R,) float ndarray
+        Clear height [m] (NaN unknown) and floor area [m2] per room.
+
+    Returns
+    -------
+    str or None
+        When the area-weighted median clear height exceeds ``TALL_ROOM_M``: a hall or a
+        warehouse, or a cloud in feet (a 2.5 m room reads 8.2 "m", its doors 3 m wide, and
+        the segmentation goes wrong). Centimetres and millimetres are caught earlier, by the
+        size of the voxel grid.
+    """
+    known = np.isfinite(height_m) & (area_m2 > 0)
+    if not known.any():
+        return None
+    order = np.argsort(height_m[known])
+    weight = np.cumsum(area_m2[known][order])
+    median = float(height_m[known][order][np.searchsorted(weight, 0.5 * weight[-1])])
+    if median <= TALL_ROOM_M:
+        return None
+    return (f'the rooms are {median:.1f} m high (median clear height); if the coordinates are '
+            'in feet, convert them to metres (x 0.3048) and segment again')

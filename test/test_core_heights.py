@@ -1,0 +1,95 @@
+"""Room heights and volumes: by hand on a small grid, and against simulated buildings."""
+
+import numpy as np
+import pytest
+
+from room_segmentation.core import segment_rooms
+from room_segmentation.core.heights import TALL_ROOM_M, room_heights, tall_rooms_warning
+from room_segmentation.simulation import Ceiling, Layout, Room, furnish, simulate
+
+
+def test_room_heights_by_hand():
+    # 3 x 1 stacks of 6 voxels (0.5 m): floor voxel 0, interior 1-4, ceiling voxel 5
+    s = 0.5
+    interior = np.zeros((3, 1, 6), dtype=bool)
+    interior[:, :, 1:5] = True
+    occupied = np.zeros_like(interior)
+    occupied[:, :, 0] = occupied[:, :, 5] = True
+    occupied[2, 0, 5] = False                       # the ceiling over cell 2 was not seen
+    room_map = np.array([[0], [0], [0]])
+    pts, vox = [], []
+    for i in range(3):
+        for z in (0.10, 0.20):                      # floor points: mean 0.15
+            pts.append(z)
+            vox.append(np.ravel_multi_index((i, 0, 0), interior.shape))
+        if i < 2:
+            for z in (2.70 + 0.1 * i, 2.80 + 0.1 * i):   # ceilings 2.75 and 2.85
+                pts.append(z)
+                vox.append(np.ravel_multi_index((i, 0, 5), interior.shape))
+        pts.append(1.3)                              # a point in mid-air does not count
+        vox.append(np.ravel_multi_index((i, 0, 2), interior.shape))
+    h = room_heights(np.array(pts), np.array(vox), interior, occupied, room_map, s)
+    assert h.floor_z[0] == pytest.approx(0.15)
+    assert h.height_m[0] == pytest.approx(np.median([2.60, 2.70]))
+    # cell 2 takes the median height
+    assert h.volume_m3[0] == pytest.approx(s * s * (2.60 + 2.70 + 2.65))
+    # a room with no floor seen has no height
+    nothing = room_heights(np.array(pts), np.array(vox), interior,
+                           np.zeros_like(occupied), room_map, s)
+    assert np.isnan(nothing.height_m[0]) and np.isnan(nothing.volume_m3[0])
+
+
+@pytest.fixture(scope='module')
+def three_rooms():
+    """Three rooms in a row: flat at 2.4 m and 3.1 m, and sloped 12 deg (2.5 m at its centre)."""
+    poly = [np.array([[x0, 0], [x0 + 5, 0], [x0 + 5, 4.5], [x0, 4.5]], float)
+            for x0 in (0.0, 5.0, 10.0)]
+    ceilings = [Ceiling(2.4), Ceiling(3.1), Ceiling(2.5, slope_deg=12.0, direction_deg=90.0)]
+    layout = Layout([Room(p, c, f'r{k}') for k, (p, c) in enumerate(zip(poly, ceilings))],
+                    outline=np.array([[0, 0], [15, 0], [15, 4.5], [0, 4.5]], float),
+                    wall_thickness=0.2)
+    layout.add_door(0, 1, along=0.5)
+    layout.add_door(1, 2, along=0.5)
+    furnish(layout, np.random.default_rng(4), 'normal')
+    scan = simulate(layout, seed=4, n_points=250_000)
+    return scan, segment_rooms(scan.points), ceilings
+
+
+def test_heights_and_volumes_of_simulated_rooms(three_rooms):
+    scan, seg, ceilings = three_rooms
+    truth = {0: 2.4, 1: 3.1, 2: 2.5}               # at the room's centre = its mean
+    found = {}
+    for room in seg.rooms:
+        mine = scan.gt_labels[seg.labels == room.room_id]
+        found[int(np.bincount(mine[mine >= 0]).argmax())] = room
+    assert sorted(found) == [0, 1, 2]
+    for gt_room, room in found.items():
+        # furniture stands on the floor of every room: it moves neither height nor volume
+        assert room.height_m == pytest.approx(truth[gt_room], abs=0.06)
+        assert room.volume_m3 / room.area_m2 == pytest.approx(truth[gt_room], rel=0.04)
+    assert seg.warnings == []
+
+
+def test_a_cloud_in_feet_gets_a_warning(three_rooms):
+    scan, seg, _ = three_rooms
+    assert tall_rooms_warning(np.array([r.height_m for r in seg.rooms]),
+                              np.array([r.area_m2 for r in seg.rooms])) is None
+    feet = segment_rooms(scan.points / 0.3048)
+    assert any('convert them to metres (x 0.3048)' in w for w in feet.warnings)
+    # area-weighted: one tall hall among small rooms warns only when it holds most floor
+    assert tall_rooms_warning(np.array([9.0, 2.5, 2.5]), np.array([10.0, 20.0, 20.0])) is None
+    line = tall_rooms_warning(np.array([9.0, 2.5, np.nan]), np.array([60.0, 20.0, 20.0]))
+    assert line.startswith('the rooms are 9.0 m high') and TALL_ROOM_M < 9.0
+
+
+def test_a_large_cloud_reads_every_kth_point_for_the_heights(three_rooms, monkeypatch):
+    # 3e7 points are read one in 15 (MAX_POINTS = 2 M); here 250 k points one in 12
+    from room_segmentation.core import heights
+
+    scan, seg, _ = three_rooms
+    monkeypatch.setattr(heights, 'MAX_POINTS', 20_000)
+    sparse = segment_rooms(scan.points)
+    assert [r.room_id for r in sparse.rooms] == [r.room_id for r in seg.rooms]
+    for a, b in zip(sparse.rooms, seg.rooms):
+        assert a.height_m == pytest.approx(b.height_m, abs=0.03)
+        assert a.volume_m3 == pytest.approx(b.volume_m3, rel=0.02)
