@@ -263,8 +263,10 @@ def build_report(input_path: Path, points: np.ndarray, segmentation, up: str,
     -------
     dict
         JSON-serialisable: version, input, rooms (id, point count, floor area [m2], centroid,
-        box), per-stage and total time [s] and peak memory [bytes], parameters.  The caller
-        adds ``total.wall_seconds`` (reading + segmenting, before the outputs are written).
+        box, clear height [m], volume [m3]), connections (the two rooms, width [m] and centre
+        of each doorway or open boundary between two rooms), per-stage and total time [s] and
+        peak memory [bytes], parameters.  The caller adds ``total.wall_seconds`` (reading +
+        segmenting, before the outputs are written).
     """
     from .io.axes import box_from_z_up, from_z_up
 
@@ -282,6 +284,12 @@ def build_report(input_path: Path, points: np.ndarray, segmentation, up: str,
                      bbox_max=[round(float(v), 4) for v in high])
         rooms.append(entry)
     per_storey = storey_results if storey_results is not None else [(None, segmentation)]
+    connections = [
+        {'rooms': list(c.rooms), 'width_m': round(float(c.width_m), 4),
+         'centre': [round(float(v), 4) for v in from_z_up(seg.connection_centre(c)[None],
+                                                          up)[0]],
+         **({} if k is None else {'storey': k})}
+        for k, seg in per_storey for c in seg.connections]
     stages = [{'name': s.name, 'seconds': round(float(s.seconds), 4),
                'peak_rss_bytes': int(s.peak_rss_bytes), **({} if k is None else {'storey': k})}
               for k, seg in per_storey for s in seg.stages]
@@ -295,6 +303,7 @@ def build_report(input_path: Path, points: np.ndarray, segmentation, up: str,
         'n_rooms': len(rooms),
         'labelled_point_count': int((labels >= 0).sum()),
         'rooms': rooms,
+        'connections': connections,
         'stages': stages,
         'total': {'pipeline_seconds': round(sum(s['seconds'] for s in stages), 4),
                   'io_seconds': {k: round(v, 4) for k, v in io_seconds.items()},

@@ -10,6 +10,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   msg/OutlineRing.msg
   msg/Room.msg
   msg/RoomArray.msg
+  msg/RoomConnection.msg
   srv/GetRoomId.srv
   DEPENDENCIES geometry_msgs std_msgs
 )

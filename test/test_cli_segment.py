@@ -220,6 +220,11 @@ def test_segment_writes_every_output_consistently(building):
         assert room['area_m2'] > 0
         assert room['height_m'] == pytest.approx(2.6, abs=0.03)           # 2.6 m rooms
         assert room['volume_m3'] == pytest.approx(2.6 * room['area_m2'], rel=0.03)
+    # the room graph: the two rooms meet at the door (x = 5 m, y 1.5-2.4 m, 0.9 m wide)
+    doors = [c for c in report['connections'] if c['width_m'] >= 0.45]
+    assert len(doors) == 1 and doors[0]['rooms'] == ids == [0, 1]
+    assert np.hypot(doors[0]['centre'][0] - 5.0, doors[0]['centre'][1] - 1.95) < 0.3
+    assert 0.5 <= doors[0]['width_m'] <= 1.2
     assert report['labelled_point_count'] == int((labels >= 0).sum())
     assert report['input'] == {'path': 'building.ply', 'point_count': len(points),
                                'finite_point_count': len(points), 'up_axis': 'z'}

@@ -139,6 +139,8 @@ def test_bag_round_trip(tmp_path, clouds, expected, storage):
             assert (signed < 0) == ring.hole
             area += signed
         assert area == pytest.approx(room.area_m2)
+    assert [(c.room_a, c.room_b, c.width_m) for c in listed.connections] == [
+        (*c.rooms, pytest.approx(c.width_m)) for c in seg.connections]
 
 
 def test_bag_without_the_interface_definitions_has_no_room_list(tmp_path, clouds, capsys,

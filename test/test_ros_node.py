@@ -276,6 +276,12 @@ def test_room_list_and_markers(session, building):
         assert msg.bbox_max.z == pytest.approx(room.bbox_max[2])
         assert msg.height_m == pytest.approx(room.height_m)    # the clear height and
         assert msg.volume_m3 == pytest.approx(room.volume_m3)  # volume of core.heights
+    # the room graph, as the library finds it
+    connections = received['list'][-1].connections
+    assert [(c.room_a, c.room_b) for c in connections] == [c.rooms for c in seg.connections]
+    for msg, c in zip(connections, seg.connections):
+        assert msg.width_m == pytest.approx(c.width_m)
+        assert (msg.centre.x, msg.centre.y) == pytest.approx(tuple(c.centre_xy))
     markers = received['markers'][-1].markers
     assert markers[0].action == Marker.DELETEALL
     texts = {m.id: m.text for m in markers if m.type == Marker.TEXT_VIEW_FACING}

@@ -247,6 +247,24 @@ class Segmentation:
                 for room, pieces in label_polygons(self.room_map, key / s).items()}
         return self._outlines[key]
 
+    @cached_property
+    def connections(self) -> list:
+        """Where two rooms of ``room_map`` touch: doorways and open boundaries.
+
+        list of :class:`.connections.Connection` (room pair, width [m], centre in the plan of
+        the z-up frame [m]), sorted by room pair (:func:`.connections.room_connections`).
+        """
+        from .connections import room_connections
+
+        return room_connections(self.room_map, self.grid.origin[:2], self.grid.voxel_size)
+
+    def connection_centre(self, connection) -> np.ndarray:
+        """(3,) [m] a connection's centre in the z-up frame, at its rooms' mean lowest point."""
+        rooms = [self.room_by_id(r) for r in connection.rooms]
+        floors = [r.bbox_min[2] for r in rooms if r is not None and np.isfinite(r.bbox_min[2])]
+        z = float(np.mean(floors)) if floors else float('nan')
+        return np.array([connection.centre_xy[0], connection.centre_xy[1], z])
+
     def room_by_id(self, room_id: int) -> Room | None:
         for room in self.rooms:
             if room.room_id == room_id:
@@ -312,6 +330,11 @@ class BuildingSegmentation:
         if len(self.storeys) == 1:
             return list(seen)
         return [f'storey {k}: {line}' for line, k in seen.items()]
+
+    @property
+    def connections(self) -> list:
+        """``Segmentation.connections`` of every storey (room ids are unique across them)."""
+        return [c for _, seg in self.results for c in seg.connections]
 
     @property
     def rooms(self) -> list[Room]:

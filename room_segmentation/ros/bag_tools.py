@@ -39,7 +39,7 @@ OUTPUT_TOPICS = {'/rooms/cloud': POINTCLOUD2, '/rooms/pf_map': OCCUPANCY_GRID,
                  '/rooms/room_map': OCCUPANCY_GRID, '/rooms/list': ROOM_ARRAY}
 """Topic -> message type of the output bag; ``/rooms/list`` only when the definitions of
 room_segmentation_interfaces are found (:func:`interface_definitions`)."""
-INTERFACE_MESSAGES = ('Room', 'RoomArray', 'OutlineRing')
+INTERFACE_MESSAGES = ('Room', 'RoomArray', 'OutlineRing', 'RoomConnection')
 """The messages of room_segmentation_interfaces the bag tool writes, in the order
 :func:`segmentation_messages` takes their classes (``room_types``)."""
 STORAGES = ('sqlite3', 'mcap')
@@ -207,9 +207,9 @@ def segmentation_messages(types: MsgTypes, msg: Any, params: SegmentationParams,
 
     The labelled cloud holds every storey; the two maps are those of storey ``map_storey``
     (the nearest segmented one when it is not there), as the node publishes them. With
-    ``room_types`` (the Room, RoomArray and OutlineRing classes) ``/rooms/list`` too, every
-    room with its outline (simplified within ``outline_tolerance`` [m]), as the node
-    publishes it.
+    ``room_types`` (the Room, RoomArray, OutlineRing and RoomConnection classes)
+    ``/rooms/list`` too, every room with its outline (simplified within
+    ``outline_tolerance`` [m]) and the connections between them, as the node publishes it.
 
     Returns
     -------
@@ -235,11 +235,12 @@ def segmentation_messages(types: MsgTypes, msg: Any, params: SegmentationParams,
         '/rooms/room_map': room_map,
     }
     if room_types is not None:
-        room_cls, room_array_cls, ring_cls = room_types
+        room_cls, room_array_cls, ring_cls, connection_cls = room_types
         messages['/rooms/list'] = conversions.room_array(
             room_array_cls, header, building,
             conversions.room_messages(room_cls, types.Point, building, up_axis, ring_cls,
-                                      outline_tolerance))
+                                      outline_tolerance),
+            conversions.connection_messages(connection_cls, types.Point, building, up_axis))
     return messages, building
 
 

@@ -137,11 +137,29 @@ def room_messages(room_cls: Any, point_cls: Any, result: Segmentation | Building
 
 
 def room_array(array_cls: Any, header: Any, result: Segmentation | BuildingSegmentation,
-               rooms: list) -> Any:
-    """``rooms/list``: room_segmentation_interfaces/RoomArray of the :func:`room_messages`."""
+               rooms: list, connections: list | None = None) -> Any:
+    """``rooms/list``: RoomArray of the :func:`room_messages` and :func:`connection_messages`."""
     return array_cls(header=header,
                      resolution=float(storey_results(result)[0][1].grid.voxel_size),
-                     rooms=rooms)
+                     rooms=rooms, connections=list(connections or []))
+
+
+def connection_messages(connection_cls: Any, point_cls: Any,
+                        result: Segmentation | BuildingSegmentation,
+                        up_axis: str = 'z') -> list:
+    """room_segmentation_interfaces/RoomConnection for every connection of every storey.
+
+    ``Segmentation.connections``: where two rooms touch on the room map, with the centre in
+    the input frame at the two rooms' mean lowest point.
+    """
+    out = []
+    for _, seg in storey_results(result):
+        for c in seg.connections:
+            centre = from_z_up(seg.connection_centre(c)[None], up_axis)[0]
+            out.append(connection_cls(
+                room_a=int(c.rooms[0]), room_b=int(c.rooms[1]), width_m=float(c.width_m),
+                centre=point_cls(x=float(centre[0]), y=float(centre[1]), z=float(centre[2]))))
+    return out
 
 
 def outline_rings(seg: Segmentation, room: Any, up_axis: str = 'z',

@@ -112,12 +112,18 @@ class RoomSegmentationNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
         try:
-            from room_segmentation_interfaces.msg import OutlineRing, Room, RoomArray
+            from room_segmentation_interfaces.msg import (
+                OutlineRing,
+                Room,
+                RoomArray,
+                RoomConnection,
+            )
         except ImportError as exc:
             raise ImportError(f'{exc}: build the interface package (scripts/build_interfaces.sh'
                               ' VENV_DIR, or colcon, see docs/ros.md)') from None
 
         self._room_cls, self._room_array_cls, self._ring_cls = Room, RoomArray, OutlineRing
+        self._connection_cls = RoomConnection
         self._types = rclpy_types()
         for name, default, desc in declarations():
             self.declare_parameter(name, default, desc)
@@ -287,8 +293,10 @@ class RoomSegmentationNode(Node):
         rooms = conversions.room_messages(self._room_cls, self._types.Point, result.building,
                                           result.up_axis, self._ring_cls, tolerance)
         result.rooms = {r.room_id: r for r in rooms}
+        connections = conversions.connection_messages(self._connection_cls, self._types.Point,
+                                                      result.building, result.up_axis)
         self._pub_rooms.publish(conversions.room_array(self._room_array_cls, result.header,
-                                                       result.building, rooms))
+                                                       result.building, rooms, connections))
         if self._node_values['publish_markers']:
             self._pub_markers.publish(conversions.room_markers(
                 result.header, result.building, result.up_axis, tolerance))

@@ -6,3 +6,7 @@ float64 resolution
 
 # One entry per room, sorted by room_id.
 Room[] rooms
+
+# Every stretch where two rooms touch (doorways, open boundaries), sorted by room pair: the room
+# graph of the rooms above.
+RoomConnection[] connections
