@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from room_segmentation.core import segment_rooms
-from room_segmentation.core.connections import room_connections
+from room_segmentation.core.connections import free_height_map, room_connections
 from room_segmentation.simulation import simulate, two_room_layout
 
 
@@ -30,6 +30,25 @@ def test_two_doors_between_two_rooms_by_hand():
     (ell,) = room_connections(room_map, np.zeros(2), 1.0)
     assert ell.width_m == pytest.approx(np.hypot(2.5, 2.5) + 1.0)
     assert room_connections(np.full((3, 3), -1), np.zeros(2), 1.0) == []
+
+
+def test_rooms_that_touch_only_over_a_wall_are_not_connected():
+    # two rooms of 0.5 m voxels: floor, 2 m of room, ceiling, and a free layer above it all
+    # (the free space over a lower ceiling); a wall at column 3 up to the ceiling, with a
+    # door at row 1
+    occupied = np.zeros((7, 3, 7), dtype=bool)
+    occupied[:, :, 0] = occupied[:, :, 5] = True       # floor and ceiling
+    occupied[3, :, :6] = True                          # the wall
+    occupied[3, 1, 1:5] = False                        # the door
+    heights = free_height_map(occupied, 0.5)
+    np.testing.assert_allclose(heights[3], [0.5, 2.0, 0.5])
+    np.testing.assert_allclose(heights[0], [2.0, 2.0, 2.0])
+    room_map = np.zeros((7, 3), dtype=np.int64)        # the wall's stacks are in a room
+    room_map[3:] = 1
+    every = room_connections(room_map, np.zeros(2), 0.5)
+    assert [c.width_m for c in every] == [1.5]             # the whole wall
+    (door,) = room_connections(room_map, np.zeros(2), 0.5, passable=heights >= 1.4)
+    assert door.width_m == 0.5 and door.centre_xy.tolist() == [1.5, 0.75]
 
 
 def _stretch_count(room_map, a, b) -> int:

@@ -5,12 +5,18 @@ doorway the cells of the two rooms meet inside the opening, and through a wall t
 busy stacks are in no room). A navigation stack that asks "which room is this point in?" also
 wants the room graph: which rooms open into which, where, and how wide.
 
-Each stretch of contact between two rooms (the cell edges with one room on either side,
-joined where they share a corner) is one connection: the two room ids, the width of the
-stretch (the largest distance between two of its edges' midpoints, plus one cell) and its
-centre (the mean of those midpoints). Two doors between the same rooms are two connections.
-A contact of one or two cell edges (0.18-0.36 m) is kept: a door seen half through a scan
-hole can be that narrow on the room map; the width says how passable it is.
+Only cells one can walk through count: those whose stack holds a run of at least
+``PASSAGE_MIN_HEIGHT`` (1.4 m) of voxels without a point (``Segmentation.free_height_map``). A
+wall's stack may still be in a room on the room map (the interior free space above a lower
+ceiling reaches over it, or a thin oblique wall leaves a column half free), but it holds no
+such run, so two rooms that touch only through it are not connected.
+
+Each stretch of contact between two rooms (the cell edges with one room on either side, both
+cells passable, joined where they share a corner) is one connection: the two room ids, the
+width of the stretch (the largest distance between two of its edges' midpoints, plus one
+cell) and its centre (the mean of those midpoints). Two doors between the same rooms are two
+connections. A contact of one or two cell edges (0.18-0.36 m) is kept: a door seen half
+through a scan hole can be that narrow on the room map; the width says how passable it is.
 """
 
 from __future__ import annotations
@@ -18,6 +24,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+PASSAGE_MIN_HEIGHT = 1.4
+"""Least free height [m] of a cell one can walk through (a door is 2.0-2.1 m high)."""
 
 
 @dataclass(frozen=True)
@@ -40,8 +49,8 @@ class Connection:
     centre_xy: np.ndarray
 
 
-def room_connections(room_map: np.ndarray, origin_xy: np.ndarray,
-                     cell: float) -> list[Connection]:
+def room_connections(room_map: np.ndarray, origin_xy: np.ndarray, cell: float,
+                     passable: np.ndarray | None = None) -> list[Connection]:
     """Every stretch of contact between two rooms of ``room_map``.
 
     Parameters
@@ -52,6 +61,8 @@ def room_connections(room_map: np.ndarray, origin_xy: np.ndarray,
         Corner of cell (0, 0).
     cell : float [m]
         Cell edge length.
+    passable : (nx, ny) bool ndarray, optional
+        Cells one can walk through; None = every room cell.
 
     Returns
     -------
@@ -59,6 +70,8 @@ def room_connections(room_map: np.ndarray, origin_xy: np.ndarray,
         Sorted by room pair, then by the centre's x and y.
     """
     room_map = np.asarray(room_map)
+    if passable is not None:
+        room_map = np.where(passable, room_map, -1)
     pairs, mids = _contact_edges(room_map)
     out = []
     if len(pairs) == 0:
@@ -124,3 +137,21 @@ def _stretches(mids: np.ndarray) -> list[np.ndarray]:
     _, label = connected_components(graph, directed=False)
     label = label[:n_edges]
     return [np.flatnonzero(label == k) for k in np.unique(label)]
+
+
+def free_height_map(occupied: np.ndarray, voxel_size: float) -> np.ndarray:
+    """(nx, ny) float32 [m]: the longest run of voxels without a point in each stack.
+
+    Parameters
+    ----------
+    occupied : (nx, ny, nz) bool ndarray
+        Voxels holding at least one point (before the vertical morphology of §3.1, which frees
+        the middle runs of a sparsely scanned wall as it frees table tops).
+    voxel_size : float [m]
+    """
+    run = np.zeros(occupied.shape[:2], dtype=np.int32)
+    best = np.zeros_like(run)
+    for k in range(occupied.shape[2]):
+        run = np.where(occupied[:, :, k], 0, run + 1)
+        np.maximum(best, run, out=best)
+    return (best * voxel_size).astype(np.float32)

@@ -15,6 +15,7 @@ import numpy as np
 from . import (
     clearance,
     clustering,
+    connections,
     directions,
     fragments,
     free_space,
@@ -185,11 +186,12 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
                                   np.array([r.area_m2 for r in rooms]))
         if line is not None:
             warnings.append(line)
+        free_height = connections.free_height_map(occupied, s)
 
     return Segmentation(labels=labels, grid=grid, pf_map=pf_map, room_map=room_map,
                         rooms=rooms, dominant_directions=dom, interior_mask=interior_mask,
                         busy=busy, potential_field=pf3d, stages=prof.stages, params=params,
-                        warnings=warnings)
+                        warnings=warnings, free_height_map=free_height)
 
 
 def voxelize(points: np.ndarray, params: SegmentationParams,

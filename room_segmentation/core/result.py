@@ -159,6 +159,9 @@ class Segmentation:
         Timings and peak memory, in pipeline order.
     params : SegmentationParams
         Parameters used.
+    free_height_map : (nx, ny) float32 ndarray [m] or None
+        Per stack, the longest vertical run of voxels holding no point (before the
+        morphology): where one can walk (:mod:`.connections`). None when not computed.
     warnings : list of str
         One line each about the input that the result may suffer from (a cloud that may lie
         on its side, or has nothing facing up: :func:`.directions.up_axis_warning`; rooms so
@@ -177,6 +180,7 @@ class Segmentation:
     stages: list[StageReport] = field(default_factory=list)
     params: SegmentationParams = field(default_factory=SegmentationParams)
     warnings: list[str] = field(default_factory=list)
+    free_height_map: np.ndarray | None = None
     _outlines: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
@@ -252,11 +256,15 @@ class Segmentation:
         """Where two rooms of ``room_map`` touch: doorways and open boundaries.
 
         list of :class:`.connections.Connection` (room pair, width [m], centre in the plan of
-        the z-up frame [m]), sorted by room pair (:func:`.connections.room_connections`).
+        the z-up frame [m]), sorted by room pair (:func:`.connections.room_connections`);
+        only cells with ``PASSAGE_MIN_HEIGHT`` of ``free_height_map`` count.
         """
-        from .connections import room_connections
+        from .connections import PASSAGE_MIN_HEIGHT, room_connections
 
-        return room_connections(self.room_map, self.grid.origin[:2], self.grid.voxel_size)
+        passable = (None if self.free_height_map is None
+                    else self.free_height_map >= PASSAGE_MIN_HEIGHT - 1e-6)
+        return room_connections(self.room_map, self.grid.origin[:2], self.grid.voxel_size,
+                                passable)
 
     def connection_centre(self, connection) -> np.ndarray:
         """(3,) [m] a connection's centre in the z-up frame, at its rooms' mean lowest point."""
