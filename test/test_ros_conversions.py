@@ -291,5 +291,28 @@ def test_a_room_off_the_room_map_gets_an_empty_outline_and_marker():
     assert [len(m.outline) for m in messages] == [1, 0]
     assert [len(r.points) for r in messages[0].outline] == [4]
     markers = conversions.room_markers(Header(frame_id='map'), seg).markers
-    lines = {m.id: m for m in markers if m.type == Marker.LINE_LIST}
+    lines = {m.id: m for m in markers if m.ns == 'room_outlines'}
+    (graph,) = [m for m in markers if m.ns == 'room_graph']     # one room on the map: no edge
+    assert graph.type == Marker.LINE_LIST and len(graph.points) == 0
     assert len(lines[0].points) == 8 and len(lines[1].points) == 0
+
+
+def test_the_room_graph_marker_joins_each_rooms_centroid_to_their_door():
+    from core_fixtures import map_segmentation
+    from std_msgs.msg import Header
+
+    room_map = np.full((6, 3), -1)
+    room_map[:3] = 0
+    room_map[3:] = 1                              # they touch along x = 3 cells
+    rooms = [Room(room_id=k, point_count=5, area_m2=0.36, centroid=np.array([x, 0.3, 1.2]),
+                  bbox_min=np.array([0.0, 0.0, z]), bbox_max=np.ones(3))
+             for k, x, z in ((0, 0.3, 0.1), (1, 0.9, 0.3))]
+    seg = map_segmentation(VoxelGrid(np.zeros(3), 0.2, (6, 3, 3)), room_map, rooms)
+    (c,) = seg.connections
+    assert c.rooms == (0, 1) and c.width_m == pytest.approx(0.6)
+    markers = conversions.room_markers(Header(frame_id='map'), seg, 'y').markers
+    (graph,) = [m for m in markers if m.ns == 'room_graph']
+    xyz = np.array([[p.x, p.y, p.z] for p in graph.points])
+    # z-up (x, y, z) -> y-up input (x, z, -y); the door at (0.6, 0.3), floors 0.1 and 0.3
+    np.testing.assert_allclose(xyz, [[0.3, 0.2, -0.3], [0.6, 0.2, -0.3],
+                                     [0.9, 0.2, -0.3], [0.6, 0.2, -0.3]])

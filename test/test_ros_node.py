@@ -286,7 +286,9 @@ def test_room_list_and_markers(session, building):
     assert markers[0].action == Marker.DELETEALL
     texts = {m.id: m.text for m in markers if m.type == Marker.TEXT_VIEW_FACING}
     assert texts == {r.room_id: str(r.room_id) for r in seg.rooms}
-    outlines = [m for m in markers if m.type == Marker.LINE_LIST]
+    outlines = [m for m in markers if m.ns == 'room_outlines']
+    (graph,) = [m for m in markers if m.ns == 'room_graph']    # two lines per connection
+    assert graph.type == Marker.LINE_LIST and len(graph.points) == 4 * len(seg.connections)
     assert len(outlines) == seg.n_rooms and all(len(m.points) >= 8 for m in outlines)
     for msg, room in zip(rooms, seg.rooms):
         _check_outline(msg, room, seg)

@@ -219,11 +219,13 @@ def _storey_room_messages(room_cls: Any, point_cls: Any, seg: Segmentation, stor
 
 def room_markers(header: Any, result: Segmentation | BuildingSegmentation,
                  up_axis: str = 'z', tolerance: float = 0.0) -> Any:
-    """``rooms/markers``: the room id as text at each centroid and each room's outline.
+    """``rooms/markers``: room ids at the centroids, the rooms' outlines, the room graph.
 
     The outline is a LINE_LIST of the edges of the room's outline rings (:func:`outline_rings`,
     on its storey's room map), drawn at the floor of the room (its bounding-box minimum
-    height), for the rooms of every storey. A DELETEALL marker first clears older rooms in RViz.
+    height), for the rooms of every storey; per storey, the room graph (ns ``room_graph``:
+    lines from the rooms' centroids to each of their connections, :func:`_graph_marker`). A
+    DELETEALL marker first clears older rooms in RViz.
 
     Returns
     -------
@@ -232,9 +234,38 @@ def room_markers(header: Any, result: Segmentation | BuildingSegmentation,
     from visualization_msgs.msg import Marker, MarkerArray
 
     markers = [Marker(header=header, ns='rooms', id=0, action=Marker.DELETEALL)]
-    for _, seg in storey_results(result):
+    for k, seg in storey_results(result):
         markers += _storey_markers(header, seg, up_axis, tolerance)
+        markers.append(_graph_marker(header, seg, k, up_axis))
     return MarkerArray(markers=markers)
+
+
+def _graph_marker(header: Any, seg: Segmentation, storey: int, up_axis: str) -> Any:
+    """The room graph of one storey as a LINE_LIST (ns ``room_graph``, id = the storey).
+
+    For each connection (``Segmentation.connections``), a line from each of its two rooms'
+    centroids to its centre, all at the connection's height (the rooms' floor).
+    """
+    from geometry_msgs.msg import Point
+    from std_msgs.msg import ColorRGBA
+    from visualization_msgs.msg import Marker
+
+    xyz = []
+    for c in seg.connections:
+        centre = seg.connection_centre(c)
+        for room_id in c.rooms:
+            room = seg.room_by_id(room_id)
+            if room is None or not np.isfinite(room.centroid).all():
+                continue
+            xyz += [[room.centroid[0], room.centroid[1], centre[2]], centre]
+    xyz = from_z_up(np.asarray(xyz, dtype=np.float64).reshape(-1, 3), up_axis)
+    marker = Marker(header=header, ns='room_graph', id=int(storey), type=Marker.LINE_LIST,
+                    action=Marker.ADD, points=[Point(x=float(p[0]), y=float(p[1]),
+                                                     z=float(p[2])) for p in xyz])
+    marker.pose.orientation.w = 1.0
+    marker.scale.x = 0.5 * float(seg.grid.voxel_size)
+    marker.color = ColorRGBA(r=1.0, g=1.0, b=0.0, a=1.0)
+    return marker
 
 
 def _storey_markers(header: Any, seg: Segmentation, up_axis: str,
