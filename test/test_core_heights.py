@@ -9,33 +9,35 @@ from room_segmentation.simulation import Ceiling, Layout, Room, furnish, simulat
 
 
 def test_room_heights_by_hand():
-    # 3 x 1 stacks of 6 voxels (0.5 m): floor voxel 0, interior 1-4, ceiling voxel 5
+    # 4 x 1 stacks of 8 voxels (0.5 m): floor voxel 0, ceiling voxel 5 (busy after the
+    # morphology), free space above the ceiling (layers 6-7, over a lower ceiling)
     s = 0.5
-    interior = np.zeros((3, 1, 6), dtype=bool)
-    interior[:, :, 1:5] = True
-    occupied = np.zeros_like(interior)
-    occupied[:, :, 0] = occupied[:, :, 5] = True
-    occupied[2, 0, 5] = False                       # the ceiling over cell 2 was not seen
-    room_map = np.array([[0], [0], [0]])
+    busy = np.zeros((4, 1, 8), dtype=bool)
+    busy[:, :, 0] = busy[:, :, 5] = True
+    busy[2, 0, 5] = False                           # the ceiling over cell 2 was not seen
+    busy[3, 0, 1] = True                            # cell 3: a table top, no ceiling
+    busy[3, 0, 5] = False
+    room_map = np.zeros((4, 1), dtype=np.int64)
     pts, vox = [], []
-    for i in range(3):
-        for z in (0.10, 0.20):                      # floor points: mean 0.15
+
+    def add(i, k, *heights):
+        for z in heights:
             pts.append(z)
-            vox.append(np.ravel_multi_index((i, 0, 0), interior.shape))
-        if i < 2:
-            for z in (2.70 + 0.1 * i, 2.80 + 0.1 * i):   # ceilings 2.75 and 2.85
-                pts.append(z)
-                vox.append(np.ravel_multi_index((i, 0, 5), interior.shape))
-        pts.append(1.3)                              # a point in mid-air does not count
-        vox.append(np.ravel_multi_index((i, 0, 2), interior.shape))
-    h = room_heights(np.array(pts), np.array(vox), interior, occupied, room_map, s)
+            vox.append(np.ravel_multi_index((i, 0, k), busy.shape))
+
+    for i in range(4):
+        add(i, 0, 0.10, 0.20)                       # floor points: mean 0.15
+        add(i, 2, 1.3)                              # a point in mid-air does not count
+    add(0, 5, 2.70, 2.80)                           # ceilings 2.75 and 2.85
+    add(1, 5, 2.80, 2.90)
+    add(3, 1, 0.80)                                 # the table top: under MIN_CEILING_M
+    h = room_heights(np.array(pts), np.array(vox), busy, room_map, s)
     assert h.floor_z[0] == pytest.approx(0.15)
     assert h.height_m[0] == pytest.approx(np.median([2.60, 2.70]))
-    # cell 2 takes the median height
-    assert h.volume_m3[0] == pytest.approx(s * s * (2.60 + 2.70 + 2.65))
+    # cells 2 and 3 take the median height
+    assert h.volume_m3[0] == pytest.approx(s * s * (2.60 + 2.70 + 2.65 + 2.65))
     # a room with no floor seen has no height
-    nothing = room_heights(np.array(pts), np.array(vox), interior,
-                           np.zeros_like(occupied), room_map, s)
+    nothing = room_heights(np.array(pts), np.array(vox), np.zeros_like(busy), room_map, s)
     assert np.isnan(nothing.height_m[0]) and np.isnan(nothing.volume_m3[0])
 
 
@@ -83,11 +85,11 @@ def test_a_cloud_in_feet_gets_a_warning(three_rooms):
 
 
 def test_a_large_cloud_reads_every_kth_point_for_the_heights(three_rooms, monkeypatch):
-    # 3e7 points are read one in 15 (MAX_POINTS = 2 M); here 250 k points one in 12
+    # 3e7 points are read one in 15 (MAX_POINTS = 2 M); here 250 k points one in 4
     from room_segmentation.core import heights
 
     scan, seg, _ = three_rooms
-    monkeypatch.setattr(heights, 'MAX_POINTS', 20_000)
+    monkeypatch.setattr(heights, 'MAX_POINTS', 60_000)
     sparse = segment_rooms(scan.points)
     assert [r.room_id for r in sparse.rooms] == [r.room_id for r in seg.rooms]
     for a, b in zip(sparse.rooms, seg.rooms):

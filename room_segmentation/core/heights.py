@@ -1,16 +1,19 @@
 """Room heights and volumes: the floor and ceiling over each cell of a room (not in the paper).
 
-A facility manager reads a room's clear height and volume next to its floor area. The interior
-of §3.1 gives, in each stack, the free space between a floor and a ceiling: its lowest interior
-voxel sits on the floor voxel and its highest under the ceiling voxel. The floor and ceiling
-heights of a cell are the mean height of the points in those two busy voxels (the surface
-points, to a few cm; a noise point elsewhere in the stack does not count). Per room:
+A facility manager reads a room's clear height and volume next to its floor area. After the
+vertical morphology of §3.1 a stack's busy voxels are its floor (the lowest run) and its
+ceiling (the highest run): the runs between, table tops and shelves, are freed. The floor and
+ceiling heights of a cell are the mean height of the points in the top voxel of the lowest run
+and in the bottom voxel of the highest run (the surface points, to a few cm; a point elsewhere
+in the stack does not count). The free space over a lower ceiling (a corridor's, beside higher
+rooms) lies above the highest run, so it does not count either. Per room:
 
 * ``floor_z`` = the median floor height over its cells, ``height_m`` = the median over its
   cells of (ceiling - ``floor_z``): the clear height, under a sloped ceiling the median one;
 * ``volume_m3`` = the sum over its cells of (ceiling - ``floor_z``) x cell area, the median
-  height standing in for cells whose ceiling was not seen. Furniture does not reduce it: the
-  room's volume is that between its floor and its ceiling.
+  height standing in for cells whose ceiling was not seen (one run only, or a "ceiling" under
+  ``MIN_CEILING_M``: a table top in a scan without a ceiling). Furniture does not reduce it:
+  the room's volume is that between its floor and its ceiling.
 
 A cloud of more than ``MAX_POINTS`` points is read one point in k for this (a mean per voxel
 needs few points).
@@ -21,6 +24,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+
+MIN_CEILING_M = 1.2
+"""A cell's ceiling less than this [m] above the room's floor is taken as not seen."""
 
 MAX_POINTS = 2_000_000
 """At most about this many points (every k-th of a larger cloud) give the surface heights: a
@@ -38,8 +44,8 @@ class RoomHeights(NamedTuple):
     """(R,) float64 [m3]: volume between the floor and the ceiling."""
 
 
-def room_heights(z: np.ndarray, point_voxel: np.ndarray, interior_mask: np.ndarray,
-                 occupied: np.ndarray, room_map: np.ndarray, voxel_size: float) -> RoomHeights:
+def room_heights(z: np.ndarray, point_voxel: np.ndarray, busy: np.ndarray,
+                 room_map: np.ndarray, voxel_size: float) -> RoomHeights:
     """Floor height, clear height and volume of every room of ``room_map``.
 
     Parameters
@@ -48,8 +54,9 @@ def room_heights(z: np.ndarray, point_voxel: np.ndarray, interior_mask: np.ndarr
         Height of each kept point.
     point_voxel : (M,) int ndarray
         Linear voxel index of each point in the grid of ``interior_mask``.
-    interior_mask, occupied : (nx, ny, nz) bool ndarray
-        Interior free voxels (§3.1) and voxels holding points.
+    busy : (nx, ny, nz) bool ndarray
+        Busy voxels after the vertical morphology (§3.1): per stack the floor run and the
+        ceiling run.
     room_map : (nx, ny) int ndarray
         Room id per cell, -1 for none.
     voxel_size : float [m]
@@ -59,9 +66,9 @@ def room_heights(z: np.ndarray, point_voxel: np.ndarray, interior_mask: np.ndarr
     RoomHeights
         Arrays indexed by room id (``room_map.max() + 1`` entries).
     """
-    nx, ny, nz = interior_mask.shape
+    nx, ny, nz = busy.shape
     n_rooms = int(room_map.max()) + 1 if room_map.size else 0
-    floor_k, ceiling_k = _floor_and_ceiling_voxels(interior_mask, occupied)
+    floor_k, ceiling_k = _floor_and_ceiling_voxels(busy)
     step = max(1, len(z) // MAX_POINTS)            # every step-th point: a mean per voxel
     z, point_voxel = z[::step], point_voxel[::step]
     cell = point_voxel // nz
@@ -84,7 +91,7 @@ def room_heights(z: np.ndarray, point_voxel: np.ndarray, interior_mask: np.ndarr
             continue
         base = float(np.median(floors))
         heights = ceiling_z[cells] - base
-        seen = np.isfinite(heights) & (heights > 0)
+        seen = np.isfinite(heights) & (heights >= MIN_CEILING_M)
         if not seen.any():
             continue
         median = float(np.median(heights[seen]))
@@ -93,25 +100,23 @@ def room_heights(z: np.ndarray, point_voxel: np.ndarray, interior_mask: np.ndarr
     return out
 
 
-def _floor_and_ceiling_voxels(interior_mask: np.ndarray,
-                              occupied: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(nx * ny,) int: the busy voxel layer under each stack's interior and over it, -1 if none.
+def _floor_and_ceiling_voxels(busy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(nx * ny,) int: each stack's floor voxel and ceiling voxel layer, -1 where it has none.
 
-    The floor voxel is right under the lowest interior voxel, the ceiling voxel right over the
-    highest; either must hold points, else it is -1 (a ceiling the scan did not reach).
+    The floor voxel is the top of the stack's lowest busy run, the ceiling voxel the bottom of
+    its highest; a stack with one run (or none) has neither.
     """
-    nx, ny, nz = interior_mask.shape
-    has = interior_mask.any(axis=2).ravel()
-    low = np.argmax(interior_mask, axis=2).ravel() - 1
-    high = nz - np.argmax(interior_mask[:, :, ::-1], axis=2).ravel()
-    flat_occupied = occupied.reshape(nx * ny, nz)
-    cells = np.arange(nx * ny)
-    floor = np.where(has & (low >= 0), low, -1)
-    ceiling = np.where(has & (high < nz), high, -1)
-    for k in (floor, ceiling):
-        ok = k >= 0
-        k[ok] = np.where(flat_occupied[cells[ok], k[ok]], k[ok], -1)
-    return floor, ceiling
+    nx, ny, nz = busy.shape
+    flat = busy.reshape(nx * ny, nz)
+    layer = np.arange(nz)
+    lowest = np.argmax(flat, axis=1)
+    highest = nz - 1 - np.argmax(flat[:, ::-1], axis=1)
+    above = ~flat & (layer >= lowest[:, None])      # free voxels over the lowest busy one
+    below = ~flat & (layer <= highest[:, None])     # free voxels under the highest
+    floor = np.argmax(above, axis=1) - 1
+    ceiling = nz - np.argmax(below[:, ::-1], axis=1)
+    ok = flat.any(axis=1) & above.any(axis=1) & below.any(axis=1) & (floor < ceiling)
+    return np.where(ok, floor, -1), np.where(ok, ceiling, -1)
 
 
 def _mean_height_in(z: np.ndarray, cell: np.ndarray, k: np.ndarray,
