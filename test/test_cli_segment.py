@@ -46,7 +46,7 @@ def two_room_building(seed: int = 0, density: float = 250.0):
                  for x in (0.0, width, 4.9, 5.1)]
     points = np.concatenate(surfaces)
     in_door = ((np.abs(points[:, 0] - 5.0) < 0.2) & (points[:, 1] > 1.5)
-               & (points[:, 1] < 2.4) & (points[:, 2] < 2.0))
+               & (points[:, 1] < 2.4) & (points[:, 2] > 0.0) & (points[:, 2] < 2.0))
     points = points[~in_door] + rng.normal(0.0, 0.005, size=(int((~in_door).sum()), 3))
     return points, (points[:, 0] > 5.0).astype(np.int32)
 
@@ -123,16 +123,25 @@ def test_outline_tolerance_simplifies_the_geojson_and_neighbours_stay_apart(buil
     from room_segmentation.core.outlines import ring_area
     from room_segmentation.simulation.geometry import points_in_polygon
 
-    folder, points, _ = building
+    _, points, _ = building
+    turn = np.radians(30.0)                          # oblique walls: staircases of cells
+    rotation = np.array([[np.cos(turn), -np.sin(turn), 0], [np.sin(turn), np.cos(turn), 0],
+                         [0, 0, 1]])
+    points = points @ rotation.T
+    np.save(tmp_path / 'turned.npy', points)
     counts, areas = {}, {}
-    for tolerance in ('0', '0.4'):
+    for tolerance in ('0', '0.2'):
         out = tmp_path / f'{tolerance}.geojson'
-        assert cli.main(['segment', str(folder / 'building.ply'), '--outlines', str(out),
+        assert cli.main(['segment', str(tmp_path / 'turned.npy'), '--outlines', str(out),
                          '--outline-tolerance', tolerance, '--quiet']) == 0
         collection = json.loads(out.read_text())
         assert collection['properties']['outline_tolerance_m'] == float(tolerance)
-        rings = [[np.asarray(r)[:-1] for r in f['geometry']['coordinates']]
-                 for f in collection['features']]
+        rings = []                                  # per room, every ring of its pieces
+        for f in collection['features']:
+            geometry = f['geometry']
+            pieces = (geometry['coordinates'] if geometry['type'] == 'MultiPolygon'
+                      else [geometry['coordinates']])
+            rings.append([np.asarray(r)[:-1] for piece in pieces for r in piece])
         counts[tolerance] = sum(len(r) for polygon in rings for r in polygon)
         areas[tolerance] = [sum(ring_area(r) for r in polygon) for polygon in rings]
         probes = np.random.default_rng(1).uniform(points[:, :2].min(0), points[:, :2].max(0),
@@ -144,10 +153,10 @@ def test_outline_tolerance_simplifies_the_geojson_and_neighbours_stay_apart(buil
                 hit ^= points_in_polygon(probes, ring)
             cover += hit
         assert cover.max() == 1                                 # the two rooms never overlap
-    assert counts['0.4'] < counts['0']
+    assert counts['0.2'] < counts['0']
     # the area moves by little: the wall between the rooms is shared, only the outer edge
     # is straightened
-    assert np.allclose(areas['0.4'], areas['0'], rtol=0.05)
+    assert np.allclose(areas['0.2'], areas['0'], rtol=0.05)
 
 
 def test_an_e57_of_two_scans_gives_the_labels_of_the_same_points_in_ply(building, tmp_path):

@@ -40,9 +40,11 @@ def test_rooms_that_touch_only_over_a_wall_are_not_connected():
     occupied[:, :, 0] = occupied[:, :, 5] = True       # floor and ceiling
     occupied[3, :, :6] = True                          # the wall
     occupied[3, 1, 1:5] = False                        # the door
+    occupied[6, 0, 0] = False                          # no floor seen: inside a cupboard
     heights = free_height_map(occupied, 0.5)
     np.testing.assert_allclose(heights[3], [0.5, 2.0, 0.5])
     np.testing.assert_allclose(heights[0], [2.0, 2.0, 2.0])
+    np.testing.assert_allclose(heights[6], [0.5, 2.0, 2.0])   # its 2.5 m stand on nothing
     room_map = np.zeros((7, 3), dtype=np.int64)        # the wall's stacks are in a room
     room_map[3:] = 1
     every = room_connections(room_map, np.zeros(2), 0.5)

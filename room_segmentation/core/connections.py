@@ -6,10 +6,11 @@ busy stacks are in no room). A navigation stack that asks "which room is this po
 wants the room graph: which rooms open into which, where, and how wide.
 
 Only cells one can walk through count: those whose stack holds a run of at least
-``PASSAGE_MIN_HEIGHT`` (1.4 m) of voxels without a point (``Segmentation.free_height_map``). A
-wall's stack may still be in a room on the room map (the interior free space above a lower
-ceiling reaches over it, or a thin oblique wall leaves a column half free), but it holds no
-such run, so two rooms that touch only through it are not connected.
+``PASSAGE_MIN_HEIGHT`` (1.4 m) of voxels without a point, standing on a voxel with points
+(``Segmentation.free_height_map``). A wall's stack may still be in a room on the room map
+(the interior free space above a lower ceiling reaches over it, or a thin oblique wall leaves
+a column half free), and so may the unscanned inside of a cupboard up to the ceiling, but
+neither holds such a run, so two rooms that touch only through them are not connected.
 
 Each stretch of contact between two rooms (the cell edges with one room on either side, both
 cells passable, joined where they share a corner) is one connection: the two room ids, the
@@ -139,19 +140,28 @@ def _stretches(mids: np.ndarray) -> list[np.ndarray]:
     return [np.flatnonzero(label == k) for k in np.unique(label)]
 
 
-def free_height_map(occupied: np.ndarray, voxel_size: float) -> np.ndarray:
-    """(nx, ny) float32 [m]: the longest run of voxels without a point in each stack.
+def free_height_map(blocked: np.ndarray, voxel_size: float) -> np.ndarray:
+    """(nx, ny) float32 [m]: each stack's longest run of open voxels standing on a blocked one.
 
     Parameters
     ----------
-    occupied : (nx, ny, nz) bool ndarray
-        Voxels holding at least one point (before the vertical morphology of §3.1, which frees
-        the middle runs of a sparsely scanned wall as it frees table tops).
+    blocked : (nx, ny, nz) bool ndarray
+        Voxels holding points, or laid as floor: the occupancy before the vertical morphology
+        of §3.1 (which frees the middle runs of a sparsely scanned wall as it frees table
+        tops), with the floors the pipeline lays (``pipeline.lay_floors``).
     voxel_size : float [m]
+
+    A run that reaches down to the bottom of the grid stands on nothing: the unscanned inside
+    of a cupboard up to the ceiling, whose floor no scanner saw, is no passage.
     """
-    run = np.zeros(occupied.shape[:2], dtype=np.int32)
+    nx, ny, nz = blocked.shape
+    run = np.zeros((nx, ny), dtype=np.int32)
+    grounded = np.zeros((nx, ny), dtype=bool)     # whether the current run stands on a voxel
     best = np.zeros_like(run)
-    for k in range(occupied.shape[2]):
-        run = np.where(occupied[:, :, k], 0, run + 1)
-        np.maximum(best, run, out=best)
+    for k in range(nz):
+        here = blocked[:, :, k]
+        if k > 0:
+            grounded = np.where(run == 0, blocked[:, :, k - 1], grounded)
+        run = np.where(here, 0, run + 1)
+        np.maximum(best, np.where(grounded & ~here, run, 0), out=best)
     return (best * voxel_size).astype(np.float32)

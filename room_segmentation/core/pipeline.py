@@ -186,7 +186,7 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
                                   np.array([r.area_m2 for r in rooms]))
         if line is not None:
             warnings.append(line)
-        free_height = connections.free_height_map(occupied, s)
+        free_height = connections.free_height_map(occupied | busy, s)
 
     return Segmentation(labels=labels, grid=grid, pf_map=pf_map, room_map=room_map,
                         rooms=rooms, dominant_directions=dom, interior_mask=interior_mask,

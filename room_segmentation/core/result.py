@@ -161,7 +161,8 @@ class Segmentation:
         Parameters used.
     free_height_map : (nx, ny) float32 ndarray [m] or None
         Per stack, the longest vertical run of voxels holding no point (before the
-        morphology): where one can walk (:mod:`.connections`). None when not computed.
+        morphology) that stands on a voxel with points or a laid floor: where one can walk
+        (:mod:`.connections`). None when not computed.
     warnings : list of str
         One line each about the input that the result may suffer from (a cloud that may lie
         on its side, or has nothing facing up: :func:`.directions.up_axis_warning`; rooms so
