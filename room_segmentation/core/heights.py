@@ -53,7 +53,7 @@ def room_heights(z: np.ndarray, point_voxel: np.ndarray, busy: np.ndarray,
     z : (M,) float ndarray [m]
         Height of each kept point.
     point_voxel : (M,) int ndarray
-        Linear voxel index of each point in the grid of ``interior_mask``.
+        Linear voxel index of each point in the grid of ``busy``.
     busy : (nx, ny, nz) bool ndarray
         Busy voxels after the vertical morphology (§3.1): per stack the floor run and the
         ceiling run.
@@ -66,7 +66,7 @@ def room_heights(z: np.ndarray, point_voxel: np.ndarray, busy: np.ndarray,
     RoomHeights
         Arrays indexed by room id (``room_map.max() + 1`` entries).
     """
-    nx, ny, nz = busy.shape
+    nz = busy.shape[2]
     n_rooms = int(room_map.max()) + 1 if room_map.size else 0
     floor_k, ceiling_k = _floor_and_ceiling_voxels(busy)
     step = max(1, len(z) // MAX_POINTS)            # every step-th point: a mean per voxel

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .outlines import Ring, ring_area
+from .outlines import Ring, ring_area, turns
 
 
 @dataclass
@@ -194,9 +194,7 @@ def _assemble(ring_pieces: list[tuple[tuple, bool]], chains: dict[tuple, _Chain]
         at_node[0] = chain.at_nodes
         nodes.append(at_node)
     ring, at_node = np.concatenate(parts).astype(np.float64), np.concatenate(nodes)
-    before = ring - np.roll(ring, 1, axis=0)
-    after = np.roll(ring, -1, axis=0) - ring
-    return ring[(before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0] != 0) | at_node]
+    return ring[turns(ring) | at_node]
 
 
 def _broken_rings(rings: list[Ring], ring_pieces: list[list[tuple[tuple, bool]]]) -> set:

@@ -94,10 +94,14 @@ def _next_edge(candidates: list[int], edges: np.ndarray, dx: int, dy: int) -> in
 
 def _without_collinear(corners: np.ndarray) -> np.ndarray:
     """``corners`` of a closed ring without the corners where it runs straight on."""
+    return corners[turns(corners)]
+
+
+def turns(corners: np.ndarray) -> np.ndarray:
+    """(K,) bool: where the closed ring ``corners`` (K, 2) turns (does not run straight on)."""
     before = corners - np.roll(corners, 1, axis=0)
     after = np.roll(corners, -1, axis=0) - corners
-    turns = before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0] != 0
-    return corners[turns]
+    return before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0] != 0
 
 
 def ring_area(ring: Ring) -> float:

@@ -239,8 +239,7 @@ def segmentation_messages(types: MsgTypes, msg: Any, params: SegmentationParams,
         messages['/rooms/list'] = conversions.room_array(
             room_array_cls, header, building,
             conversions.room_messages(room_cls, types.Point, building, up_axis, ring_cls,
-                                      outline_tolerance),
-            conversions.connection_messages(connection_cls, types.Point, building, up_axis))
+                                      outline_tolerance), connection_cls, types.Point, up_axis)
     return messages, building
 
 

@@ -137,11 +137,16 @@ def room_messages(room_cls: Any, point_cls: Any, result: Segmentation | Building
 
 
 def room_array(array_cls: Any, header: Any, result: Segmentation | BuildingSegmentation,
-               rooms: list, connections: list | None = None) -> Any:
-    """``rooms/list``: RoomArray of the :func:`room_messages` and :func:`connection_messages`."""
+               rooms: list, connection_cls: Any, point_cls: Any, up_axis: str = 'z') -> Any:
+    """``rooms/list``: the RoomArray of ``rooms`` and of ``result``'s connections.
+
+    ``rooms`` are the :func:`room_messages` (the node keeps them for rooms/get_room_id); the
+    connections are the :func:`connection_messages` of ``result``.
+    """
     return array_cls(header=header,
                      resolution=float(storey_results(result)[0][1].grid.voxel_size),
-                     rooms=rooms, connections=list(connections or []))
+                     rooms=rooms, connections=connection_messages(connection_cls, point_cls,
+                                                                  result, up_axis))
 
 
 def connection_messages(connection_cls: Any, point_cls: Any,

@@ -293,10 +293,9 @@ class RoomSegmentationNode(Node):
         rooms = conversions.room_messages(self._room_cls, self._types.Point, result.building,
                                           result.up_axis, self._ring_cls, tolerance)
         result.rooms = {r.room_id: r for r in rooms}
-        connections = conversions.connection_messages(self._connection_cls, self._types.Point,
-                                                      result.building, result.up_axis)
-        self._pub_rooms.publish(conversions.room_array(self._room_array_cls, result.header,
-                                                       result.building, rooms, connections))
+        self._pub_rooms.publish(conversions.room_array(
+            self._room_array_cls, result.header, result.building, rooms, self._connection_cls,
+            self._types.Point, result.up_axis))
         if self._node_values['publish_markers']:
             self._pub_markers.publish(conversions.room_markers(
                 result.header, result.building, result.up_axis, tolerance))
