@@ -35,6 +35,8 @@ from room_segmentation.ros.parameters import NODE_PARAMETERS, check, declaration
 from room_segmentation.ros.pointcloud2 import CloudFormatError, cloud_to_xyz, labelled_cloud
 
 NODE_NAME = 'room_segmentation_node'
+SHUTDOWN_WAIT_S = 5.0
+"""Longest wait [s] at shutdown for a segmentation in progress to end."""
 
 
 @dataclass
@@ -360,6 +362,10 @@ class RoomSegmentationNode(Node):
 
     def destroy_node(self) -> None:
         self._mailbox.close()
+        # a segmentation still running publishes nothing once the mailbox is closed; let it
+        # end before the publishers and the context go (a worker left inside native code at
+        # interpreter exit aborts the process), but do not hold a Ctrl-C for long
+        self._worker.join(timeout=SHUTDOWN_WAIT_S)
         super().destroy_node()
 
 
