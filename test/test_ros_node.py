@@ -156,20 +156,36 @@ def node_command(params_file: Path) -> list[str]:
             '--params-file', str(params_file)]
 
 
+def stop_node(proc: subprocess.Popen, interrupt: bool = True) -> None:
+    """SIGINT the node (unless already sent) and wait for it; killed after 10 s."""
+    if interrupt:
+        proc.send_signal(signal.SIGINT)
+    try:
+        proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+
+
 @contextmanager
-def node_on_own_domain(ros_env, params_file: Path, offset: int, probe_name: str):
+def node_on_own_domain(ros_env, params_file: Path, offset: int, probe_name: str,
+                       extra_args: tuple[str, ...] = ()):
     """A node subprocess on ROS_DOMAIN_ID + ``offset``, away from the session's node.
 
-    Yields ``(probe node, executor, outcome)``; after the block the node is stopped with
-    SIGINT and ``outcome`` holds its ``returncode`` and merged stdout/stderr ``out``.
+    Yields ``(probe node, executor, outcome)``; the node's merged stdout/stderr goes to
+    ``outcome['log']`` (a file) as it runs. After the block the node is stopped with SIGINT,
+    unless the block has sent it (and set ``outcome['interrupted']``), and ``outcome`` holds its
+    ``returncode`` and its whole output ``out``.
     """
     domain = (int(ros_env['ROS_DOMAIN_ID']) + offset) % 101
-    proc = subprocess.Popen(node_command(params_file),
-                            env=dict(ros_env, ROS_DOMAIN_ID=str(domain)),
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    log_path = Path(ros_env['ROS_LOG_DIR']) / f'node_on_domain_offset_{offset}.log'
+    with open(log_path, 'wb') as log:
+        proc = subprocess.Popen(node_command(params_file) + list(extra_args),
+                                env=dict(ros_env, ROS_DOMAIN_ID=str(domain)),
+                                stdout=log, stderr=subprocess.STDOUT)
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain)
-    outcome: dict = {}
+    outcome: dict = {'proc': proc, 'log': log_path}
     try:
         node = rclpy.create_node(probe_name, context=context)
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
@@ -178,8 +194,8 @@ def node_on_own_domain(ros_env, params_file: Path, offset: int, probe_name: str)
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
-        proc.send_signal(signal.SIGINT)
-        outcome['out'], _ = proc.communicate(timeout=10)
+        stop_node(proc, interrupt='interrupted' not in outcome)
+        outcome['out'] = log_path.read_text()
         outcome['returncode'] = proc.returncode
 
 
@@ -206,12 +222,7 @@ def session(ros_env, building, tmp_path_factory):
             f'outputs missing: {probe.counts()}\n{log_path.read_text()[-3000:]}'
         yield {'probe': probe, 'proc': proc, 'early': early, 'log': log_path}
     finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+        stop_node(proc)
         if probe is not None:
             probe.node.destroy_node()
         rclpy.shutdown()
@@ -752,3 +763,39 @@ def test_best_effort_volatile_input(ros_env, building, tmp_path):
         assert received, 'no result for a best-effort cloud'
         np.testing.assert_array_equal(read_labelled_cloud(received[0])[1], seg.labels)
     assert outcome['returncode'] == 0 and 'best_effort, volatile' in outcome['out'], outcome['out']
+
+
+def test_ctrl_c_during_a_segmentation_stops_it_cleanly(ros_env, tmp_path):
+    """SIGINT while a large cloud is segmented: the worker stops at the end of its stage.
+
+    The node exits with status 0 well before the segmentation would have ended, logs no error
+    (no publish on a context already shut down) and publishes nothing for that cloud.
+    """
+    points, _ = make_demo_building(seed=0, n_points=1_500_000)
+    params_file = tmp_path / 'interrupted.yaml'
+    params_file.write_text('room_segmentation_node:\n  ros__parameters:\n'
+                           '    min_interval_s: 0.0\n')
+    debug = ('--log-level', 'room_segmentation_node:=debug')  # a line per pipeline stage
+    with node_on_own_domain(ros_env, params_file, 75, 'interrupt_probe', debug) as (
+            node, executor, outcome):
+        pub = node.create_publisher(PointCloud2, 'cloud_in', LATCHED)
+        received = []
+        node.create_subscription(PointCloud2, 'rooms/cloud', received.append, LATCHED)
+        end = time.monotonic() + TIMEOUT
+        while pub.get_subscription_count() == 0 and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        pub.publish(xyz_cloud(points))
+        while 'voxelization:' not in outcome['log'].read_text() and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        assert 'voxelization:' in outcome['log'].read_text(), 'the segmentation never began'
+        outcome['proc'].send_signal(signal.SIGINT)
+        outcome['interrupted'] = time.monotonic()
+        outcome['proc'].wait(timeout=30)
+        waited = time.monotonic() - outcome['interrupted']
+        executor.spin_once(timeout_sec=0.2)
+        assert not received
+    out = outcome['out']
+    assert outcome['returncode'] == 0, out
+    assert waited < 5.0, f'{waited:.1f} s to stop\n{out}'
+    assert 'ERROR' not in out and 'Traceback' not in out and 'terminate' not in out, out
+    assert 'labeling:' not in out and 'segmented ' not in out, out  # stopped, not finished

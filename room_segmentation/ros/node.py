@@ -7,7 +7,8 @@ docs/ros.md for topics, services and parameters.
 Threads: the rclpy executor (subscription, services, parameter callbacks) and one worker thread
 that runs the pipeline, so services are answered while a segmentation runs. A cloud that arrives
 while the worker is busy (or within ``min_interval_s`` of the last start) replaces any cloud
-already waiting: only the newest is kept.
+already waiting: only the newest is kept. At shutdown (Ctrl-C, or the context shut down) the
+worker stops at the end of the pipeline stage it is in, publishes nothing and logs nothing.
 """
 
 from __future__ import annotations
@@ -37,6 +38,10 @@ from room_segmentation.ros.pointcloud2 import CloudFormatError, cloud_to_xyz, la
 NODE_NAME = 'room_segmentation_node'
 SHUTDOWN_WAIT_S = 5.0
 """Longest wait [s] at shutdown for a segmentation in progress to end."""
+
+
+class _ShutdownError(Exception):
+    """Raised in the worker, at the end of a pipeline stage, once the node shuts down."""
 
 
 @dataclass
@@ -226,10 +231,23 @@ class RoomSegmentationNode(Node):
                 return
             try:
                 self._segment_and_publish(msg)
+            except _ShutdownError:
+                return
             except Exception as exc:  # noqa: BLE001 -- the node never dies on input
+                if self._shutting_down():  # e.g. a publisher of the context already gone
+                    return
                 self.get_logger().error(
                     f'segmentation failed ({type(exc).__name__}: {exc}); keeping the previous'
                     ' result')
+
+    def _shutting_down(self) -> bool:
+        return self._mailbox.closed or not self.context.ok()
+
+    def _stage_done(self, line: str) -> None:
+        """The pipeline's progress callback: a debug line per stage, or stop at shutdown."""
+        if self._shutting_down():
+            raise _ShutdownError
+        self.get_logger().debug(line)
 
     def _segment_and_publish(self, msg: Any) -> None:
         params, up_axis = self._params, str(self._node_values['up_axis'])
@@ -241,8 +259,10 @@ class RoomSegmentationNode(Node):
                 raise CloudFormatError('cloud has no finite point')
             self._last_cloud = msg  # re-segmented when an algorithm parameter changes
             points_z_up = to_z_up(points, up_axis)
-            building = segment_storeys(points_z_up, params)
+            building = segment_storeys(points_z_up, params, self._stage_done)
         except ValueError as exc:  # CloudFormatError, SegmentationError, bad parameters
+            if self._shutting_down():
+                return
             hint = ''
             if isinstance(exc, SegmentationError) and len(points_z_up) >= params.min_points:
                 line = check_up_axis(points_z_up, params)  # refused as on its side?
@@ -251,7 +271,7 @@ class RoomSegmentationNode(Node):
                 f'cloud rejected ({msg.width} x {msg.height} points, frame'
                 f' {msg.header.frame_id!r}): {exc}{hint}; keeping the previous result')
             return
-        if self._mailbox.closed:  # shutting down: the publishers are gone
+        if self._shutting_down():  # the publishers are gone or going
             return
         result = self._publish(msg.header, points, building, up_axis)
         for k, reason in building.errors.items():
