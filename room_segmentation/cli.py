@@ -263,10 +263,10 @@ def build_report(input_path: Path, points: np.ndarray, segmentation, up: str,
     -------
     dict
         JSON-serialisable: version, input, rooms (id, point count, floor area [m2], centroid,
-        box, clear height [m], volume [m3]), connections (the two rooms, width [m] and centre
-        of each doorway or open boundary between two rooms), per-stage and total time [s] and
-        peak memory [bytes], parameters.  The caller adds ``total.wall_seconds`` (reading +
-        segmenting, before the outputs are written).
+        box, clear height [m], volume [m3], floor height [m] along the up axis), connections
+        (the two rooms, width [m] and centre of each doorway or open boundary between two
+        rooms), per-stage and total time [s] and peak memory [bytes], parameters. The caller
+        adds ``total.wall_seconds`` (reading + segmenting, before the outputs are written).
     """
     from .io.axes import box_from_z_up, from_z_up
 

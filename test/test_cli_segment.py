@@ -228,6 +228,7 @@ def test_segment_writes_every_output_consistently(building):
                                    atol=1e-3)
         assert room['area_m2'] > 0
         assert room['height_m'] == pytest.approx(2.6, abs=0.03)           # 2.6 m rooms
+        assert room['floor_z'] == pytest.approx(0.0, abs=0.03)            # on the floor
         assert room['volume_m3'] == pytest.approx(2.6 * room['area_m2'], rel=0.03)
     # the room graph: the two rooms meet at the door (x = 5 m, y 1.5-2.4 m, 0.9 m wide)
     doors = [c for c in report['connections'] if c['width_m'] >= 0.45]

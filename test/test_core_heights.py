@@ -39,6 +39,13 @@ def test_room_heights_by_hand():
     # a room with no floor seen has no height
     nothing = room_heights(np.array(pts), np.array(vox), np.zeros_like(busy), room_map, s)
     assert np.isnan(nothing.height_m[0]) and np.isnan(nothing.volume_m3[0])
+    assert np.isnan(nothing.floor_z[0])
+    # a floor without a ceiling seen (the highest run is 1.15 m over it, under MIN_CEILING_M):
+    # its height is known, the clear height is not
+    floor_only = np.zeros_like(busy)
+    floor_only[:, :, 0] = floor_only[:, :, 2] = True
+    no_ceiling = room_heights(np.array(pts), np.array(vox), floor_only, room_map, s)
+    assert no_ceiling.floor_z[0] == pytest.approx(0.15) and np.isnan(no_ceiling.height_m[0])
 
 
 @pytest.fixture(scope='module')

@@ -10,9 +10,11 @@ from room_segmentation.io.geojson import room_features, write_room_outlines
 
 
 def _room(room_id, cells, floor, height=float('nan')):
+    # a stray point 0.3 m under the floor: bbox_min, not the floor height
     return Room(room_id=room_id, point_count=10 * room_id + 1, area_m2=cells * 0.25,
-                centroid=np.zeros(3), bbox_min=np.array([0.0, 0.0, floor]),
-                bbox_max=np.ones(3), height_m=height, volume_m3=height * cells * 0.25)
+                centroid=np.zeros(3), bbox_min=np.array([0.0, 0.0, floor - 0.3]),
+                bbox_max=np.ones(3), height_m=height, volume_m3=height * cells * 0.25,
+                floor_z=floor)
 
 
 def test_polygon_with_a_hole_multipolygon_and_a_room_off_the_map(tmp_path):
@@ -23,7 +25,8 @@ def test_polygon_with_a_hole_multipolygon_and_a_room_off_the_map(tmp_path):
     room_map[1, 1] = -1
     room_map[4, 0] = room_map[6:8, 2:4] = 1
     seg = map_segmentation(VoxelGrid(np.array([100.0, 200.0, 0.0]), 0.5, (8, 4, 6)), room_map,
-                           [_room(0, 8, 0.05, 2.5), _room(1, 5, 0.1), _room(2, 0, 0.2)])
+                           [_room(0, 8, 0.05, 2.5), _room(1, 5, 0.1),
+                            _room(2, 0, float('nan'))])
     features = room_features(seg)
     assert [f['id'] for f in features] == [0, 1, 2]
     block, pieces, off = (f['geometry'] for f in features)
@@ -42,6 +45,8 @@ def test_polygon_with_a_hole_multipolygon_and_a_room_off_the_map(tmp_path):
     assert features[1]['properties'] == {'room_id': 1, 'storey': 0, 'area_m2': 1.25,
                                          'point_count': 11, 'floor_z': 0.1,
                                          'height_m': None, 'volume_m3': None}  # not seen
+    assert features[0]['properties']['floor_z'] == 0.05
+    assert features[2]['properties']['floor_z'] is None                     # no floor seen
     write_room_outlines(tmp_path / 'r.geojson', seg, up='y')
     collection = json.loads((tmp_path / 'r.geojson').read_text())
     assert collection['type'] == 'FeatureCollection'

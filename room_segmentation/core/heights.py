@@ -8,8 +8,9 @@ and in the bottom voxel of the highest run (the surface points, to a few cm; a p
 in the stack does not count). The free space over a lower ceiling (a corridor's, beside higher
 rooms) lies above the highest run, so it does not count either. Per room:
 
-* ``floor_z`` = the median floor height over its cells, ``height_m`` = the median over its
-  cells of (ceiling - ``floor_z``): the clear height, under a sloped ceiling the median one;
+* ``floor_z`` = the median floor height over its cells (known whenever a floor was seen),
+  ``height_m`` = the median over its cells of (ceiling - ``floor_z``): the clear height,
+  under a sloped ceiling the median one;
 * ``volume_m3`` = the sum over its cells of (ceiling - ``floor_z``) x cell area, the median
   height standing in for cells whose ceiling was not seen (one run only, or a "ceiling" under
   ``MIN_CEILING_M``: a table top in a scan without a ceiling). Furniture does not reduce it:
@@ -90,12 +91,13 @@ def room_heights(z: np.ndarray, point_voxel: np.ndarray, busy: np.ndarray,
         if len(floors) == 0:
             continue
         base = float(np.median(floors))
+        out.floor_z[rid] = base
         heights = ceiling_z[cells] - base
         seen = np.isfinite(heights) & (heights >= MIN_CEILING_M)
         if not seen.any():
             continue
         median = float(np.median(heights[seen]))
-        out.floor_z[rid], out.height_m[rid] = base, median
+        out.height_m[rid] = median
         out.volume_m3[rid] = cell_area * (heights[seen].sum() + median * (~seen).sum())
     return out
 

@@ -579,7 +579,7 @@ def _superpixel_visibility(busy, grid, cells, top_z, superpixel, cell_pf, params
 
 def _room_facts(points: np.ndarray, labels: np.ndarray, room_map: np.ndarray,
                 voxel_size: float, heights: RoomHeights) -> list[Room]:
-    """Per-room point count, floor area, centroid, bounds, clear height and volume.
+    """Per-room point count, floor area, centroid, bounds, floor height, clear height, volume.
 
     Unbuffered per-label reductions (``ufunc.at``), three passes per axis over the points, not
     one pass over all points per room (a 3e7-point floor has dozens of rooms).
@@ -607,5 +607,6 @@ def _room_facts(points: np.ndarray, labels: np.ndarray, room_map: np.ndarray,
         rooms.append(Room(room_id=int(rid), point_count=n,
                           area_m2=float(area[rid]) * voxel_size ** 2, centroid=centroid,
                           bbox_min=lo, bbox_max=hi, height_m=float(heights.height_m[rid]),
-                          volume_m3=float(heights.volume_m3[rid])))
+                          volume_m3=float(heights.volume_m3[rid]),
+                          floor_z=float(heights.floor_z[rid])))
     return rooms

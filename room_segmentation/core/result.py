@@ -95,6 +95,10 @@ class Room:
         (:mod:`.heights`); NaN when neither was seen.
     volume_m3 : float [m3]
         Volume between the room's floor and its ceiling (:mod:`.heights`); NaN as above.
+    floor_z : float [m]
+        Height of the room's floor: the median over its cells of the floor surface
+        (:mod:`.heights`), not moved by a stray point under the floor as ``bbox_min`` is;
+        NaN when no floor was seen.
     """
 
     room_id: int
@@ -105,6 +109,7 @@ class Room:
     bbox_max: np.ndarray
     height_m: float = float('nan')
     volume_m3: float = float('nan')
+    floor_z: float = float('nan')
 
     def to_dict(self) -> dict:
         return {
@@ -116,6 +121,7 @@ class Room:
             'bbox_max': [round(float(v), 4) for v in self.bbox_max],
             'height_m': round(float(self.height_m), 4),
             'volume_m3': round(float(self.volume_m3), 4),
+            'floor_z': round(float(self.floor_z), 4),
         }
 
 

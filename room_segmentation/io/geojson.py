@@ -40,8 +40,9 @@ def room_features(segmentation, tolerance: float = 0.0) -> list[dict]:
         rings counter-clockwise and holes clockwise, closed (first position repeated last),
         and properties ``room_id``, ``storey``, ``area_m2`` (that of
         the room map, which the exact polygons enclose), ``point_count``, ``floor_z``
-        (the lowest point of the room [m]), ``height_m`` (clear height) and ``volume_m3``
-        (``core.heights``; null when the floor or the ceiling was not seen).
+        (the median height of the room's floor [m]; null when no floor was seen),
+        ``height_m`` (clear height) and ``volume_m3`` (``core.heights``; null when the floor
+        or the ceiling was not seen).
     """
     results = (segmentation.results if isinstance(segmentation, BuildingSegmentation)
                else [(0, segmentation)])
@@ -61,7 +62,7 @@ def room_features(segmentation, tolerance: float = 0.0) -> list[dict]:
                 'properties': {'room_id': int(room.room_id), 'storey': int(storey),
                                'area_m2': round(float(room.area_m2), 4),
                                'point_count': int(room.point_count),
-                               'floor_z': round(float(room.bbox_min[2]), DECIMALS),
+                               'floor_z': _finite(room.floor_z),
                                'height_m': _finite(room.height_m),
                                'volume_m3': _finite(room.volume_m3)}})
     return features
