@@ -13,7 +13,7 @@ with an end in no room: the figures behind the default of ``sight_narrowing_rati
 (docs/evaluation.md). With the default parameters the narrowing test already drops pairs, so
 the figures of docs/ were taken with ``--param sight_narrowing_ratio=0``.
 
-This is a diagnostic: it wraps the private ``_close_pairs`` of the clustering module to see
+This is a diagnostic: it wraps the private ``_close_pairs`` of the merge-tree module to see
 its decisions, and measures no time.
 """
 
@@ -23,13 +23,13 @@ import argparse
 
 import numpy as np
 
-from room_segmentation.core import clustering, segment_rooms
+from room_segmentation.core import merge_tree, segment_rooms
 from room_segmentation.evaluation.commands import _params
 from room_segmentation.evaluation.suites import build_suite
 
 
 def _recorder(pairs: list):
-    original = clustering._close_pairs
+    original = merge_tree._close_pairs
 
     def close_pairs(feat, units, a, b, params, raw_pf=None):
         close = original(feat, units, a, b, params, raw_pf)
@@ -37,7 +37,7 @@ def _recorder(pairs: list):
             return close
         sight = np.asarray([u[3] for u in units], dtype=np.int64)
         a, b = sight[a[close]], sight[b[close]]
-        ratio = clustering._narrowest_between(feat, raw_pf, a, b) / np.minimum(raw_pf[a],
+        ratio = merge_tree._narrowest_between(feat, raw_pf, a, b) / np.minimum(raw_pf[a],
                                                                                raw_pf[b])
         pairs.extend(zip(map(tuple, feat.cells[a]), map(tuple, feat.cells[b]), ratio))
         return close
@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     kinds: dict[str, list[float]] = {'one room': [], 'two rooms': [], 'an end in no room': []}
     pairs: list = []
     original, recording = _recorder(pairs)
-    clustering._close_pairs = recording
+    merge_tree._close_pairs = recording
     try:
         for case in cases:
             scan = case.load()
@@ -80,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
                 kinds[kind].append(float(ratio))
             print(f'{case.name}: {len(unique)} pairs joined by sight', flush=True)
     finally:
-        clustering._close_pairs = original
+        merge_tree._close_pairs = original
     print('| pairs | count | narrowest / lower peak (sorted) |')
     print('|---|---|---|')
     for kind, ratios in kinds.items():

@@ -6,17 +6,17 @@ from scipy import ndimage
 from scipy.stats import norm
 
 from room_segmentation.core import SegmentationParams
-from room_segmentation.core import clustering as _clustering
-from room_segmentation.core.cells import neighbour_pairs, symmetric_graph
-from room_segmentation.core.clustering import (
+from room_segmentation.core import merge_tree as _merge_tree
+from room_segmentation.core.cell_graph import (
     CellFeatures,
-    cluster_cells,
     grow_clusters,
-    histogram_peaks,
     merge_small_clusters,
     pair_distance,
     relabel,
 )
+from room_segmentation.core.cells import neighbour_pairs, symmetric_graph
+from room_segmentation.core.clustering import cluster_cells, histogram_peaks
+from room_segmentation.core.passages import split_dead_end_passages
 
 S = 0.18
 
@@ -219,14 +219,14 @@ def test_peaks_that_see_the_same_space_are_one_room():
     vis[1, :5] = True           # nearly the same view as 0 -> same room
     vis[2, 6:] = True           # disjoint view -> another room
     # superpixel 3 sees nothing: no evidence, never grouped
-    feat = _clustering.CellFeatures(cells=cells, xy=cells * 0.18, pf=np.ones(4),
+    feat = CellFeatures(cells=cells, xy=cells * 0.18, pf=np.ones(4),
                                    superpixel=np.arange(4), visibility=vis)
     params = SegmentationParams(vis_merge_threshold=0.25)   # the D_vis merge is opt-in
     units = [(-1, k, k, k, 0) for k in range(4)]     # (seed, child, vis cell, sight cell, z)
-    groups = _clustering._see_each_other(feat, units, params)
+    groups = _merge_tree._see_each_other(feat, units, params)
     assert groups[0] == groups[1]
     assert len({groups[0], groups[2], groups[3]}) == 3
-    off = _clustering._see_each_other(feat, units[:2], params.replace(vis_merge_threshold=0.0))
+    off = _merge_tree._see_each_other(feat, units[:2], params.replace(vis_merge_threshold=0.0))
     assert off.tolist() == [0, 1]
 
 
@@ -236,16 +236,16 @@ def test_shallow_peak_with_a_view_of_its_own_is_a_room():
     vis[0, :4] = True            # a room
     vis[1, 4:8] = True           # a corridor: sees only itself
     vis[2, 1:4] = True           # a corner of the first room: nearly the same view
-    feat = _clustering.CellFeatures(cells=cells, xy=cells * 0.18, pf=np.ones(3),
+    feat = CellFeatures(cells=cells, xy=cells * 0.18, pf=np.ones(3),
                                     superpixel=np.arange(3), visibility=vis)
     index = np.arange(3).reshape(3, 1)
     reps = [(0, 0), (1, 0), (2, 0)]
     params = SegmentationParams()
-    promoted = _clustering._distinct_views(feat, [1, 2], [0], np.array([0, 1, 2]), index,
+    promoted = _merge_tree._distinct_views(feat, [1, 2], [0], np.array([0, 1, 2]), index,
                                            reps, params)
     assert promoted == [1]
     off = params.replace(vis_split_threshold=1.0)
-    assert _clustering._distinct_views(feat, [1, 2], [0], np.array([0, 1, 2]), index, reps,
+    assert _merge_tree._distinct_views(feat, [1, 2], [0], np.array([0, 1, 2]), index, reps,
                                        off) == []
 
 
@@ -259,19 +259,19 @@ def test_shallow_peak_in_sight_of_a_neighbour_is_no_room():
     busy = np.zeros((12, 8, 4), dtype=bool)
     busy[3, :3] = True
     busy[7, :3] = True
-    feat = _clustering.CellFeatures(cells=cells, xy=cells * 0.18, pf=np.ones(5),
+    feat = CellFeatures(cells=cells, xy=cells * 0.18, pf=np.ones(5),
                                     superpixel=np.array([0, 1, 2, 1, 0]), visibility=vis,
                                     top_z=np.ones(5, dtype=np.int64), busy=busy)
     index = np.arange(5).reshape(5, 1)
     reps = [(0, 0), (1, 0), (2, 0)]
     children = np.array([0, 1, 2])
     points = {0: [(0, 1)], 1: [(1, 1)], 2: [(2, 1)]}
-    promoted = _clustering._distinct_views(feat, [1, 2], [0], children, index, reps,
+    promoted = _merge_tree._distinct_views(feat, [1, 2], [0], children, index, reps,
                                            SegmentationParams(), points.get)
     assert promoted == [1]                      # hidden from both: a space of its own
     # a room already seeded inside child 1 stands at (5, 5), in plain sight of child 0's (0, 5)
     points = {0: [(0, 1), (4, 1)], 1: [(1, 1), (3, 1)], 2: [(2, 1)]}
-    assert _clustering._distinct_views(feat, [1, 2], [0], children, index, reps,
+    assert _merge_tree._distinct_views(feat, [1, 2], [0], children, index, reps,
                                        SegmentationParams(), points.get) == []
 
 
@@ -355,7 +355,7 @@ def passage_labels(free: np.ndarray, **kw) -> tuple[np.ndarray, np.ndarray]:
     cells = np.argwhere(free)
     params = SegmentationParams(**kw)
     min_cells = int(round(params.min_room_area / S ** 2))
-    labels = _clustering.split_dead_end_passages(cells, np.zeros(len(cells), dtype=np.int64), S,
+    labels = split_dead_end_passages(cells, np.zeros(len(cells), dtype=np.int64), S,
                                                  params.passage_width,
                                                  params.passage_min_length, min_cells)
     return cells, labels
@@ -427,18 +427,18 @@ def test_in_sight_from_beside_a_cupboard_but_not_through_a_hole_in_a_wall():
     a, b = (cell_at(feat, 1, 1), 2), (cell_at(feat, 18, 1), 2)
     # both points stand next to the cupboards: the beam one side of the line is blocked,
     # the beam on the open side is clear
-    assert _clustering._in_sight(feat, [a], [b], S, 20.0).all()
+    assert _merge_tree._in_sight(feat, [a], [b], S, 20.0).all()
     # a wall across the corridor (j = 0..8 at i = 10) with a hole one voxel wide on the line
     wall = busy.copy()
     wall[10, :, :] = True
     wall[10, 1, 1:3] = False
-    assert not _clustering._in_sight(sight_features(wall), [a], [b], S, 20.0).any()
+    assert not _merge_tree._in_sight(sight_features(wall), [a], [b], S, 20.0).any()
     # an opening three voxels wide lets a beam through
     wall[10, 1:4, 1:3] = False
-    assert _clustering._in_sight(sight_features(wall), [a], [b], S, 20.0).all()
+    assert _merge_tree._in_sight(sight_features(wall), [a], [b], S, 20.0).all()
     # ... with no range limit by default, and none beyond a range when one is given
-    assert _clustering._in_sight(sight_features(wall), [a], [b], S).all()
-    assert not _clustering._in_sight(sight_features(wall), [a], [b], S, 2.0).any()
+    assert _merge_tree._in_sight(sight_features(wall), [a], [b], S).all()
+    assert not _merge_tree._in_sight(sight_features(wall), [a], [b], S, 2.0).any()
 
 
 def test_persistence_joins_corridor_stretches_farther_apart_than_visibility_range():
@@ -530,21 +530,21 @@ def test_spaces_in_sight_through_a_door_wide_gap_stay_apart():
     gap = cells[:, 0] == 10
     raw[gap] = 0.3                      # a door-wide gap: the line narrows to a fifth
     i, j = np.array([0]), np.array([1])
-    assert not _clustering._close_pairs(feat, units, i, j, params, raw).any()
-    assert _clustering._close_pairs(feat, units, i, j, params.replace(sight_narrowing_ratio=0.0),
+    assert not _merge_tree._close_pairs(feat, units, i, j, params, raw).any()
+    assert _merge_tree._close_pairs(feat, units, i, j, params.replace(sight_narrowing_ratio=0.0),
                                     raw).all()
     # a corridor narrowed by cupboards to 0.6 of its width is one space
     raw[gap] = 0.9
-    assert _clustering._close_pairs(feat, units, i, j, params, raw).all()
+    assert _merge_tree._close_pairs(feat, units, i, j, params, raw).all()
     # the narrowest interior cell on each line (the column without interior is left out)
     raw[cell_at(feat, 5, 4)] = 0.7
-    narrowest = _clustering._narrowest_between(feat, raw, np.array([a, a, a]),
+    narrowest = _merge_tree._narrowest_between(feat, raw, np.array([a, a, a]),
                                                np.array([b, a, cell_at(feat, 7, 4)]))
     np.testing.assert_allclose(narrowest, [0.7, 1.5, 0.7])
 
 
 def test_first_maximum_position_breaks_ties_by_c_order_like_brute_force():
-    from room_segmentation.core.clustering import first_maximum_positions
+    from room_segmentation.core.merge_tree import first_maximum_positions
 
     rng = np.random.default_rng(5)
     image = rng.integers(0, 4, size=(30, 40)).astype(np.float64) * 0.18   # many ties
@@ -564,12 +564,12 @@ def test_in_sight_under_a_ceiling_a_layer_lower_but_not_under_a_lintel():
     feat = sight_features(busy)
     a, b = (cell_at(feat, 2, 4), 6), (cell_at(feat, 27, 4), 6)
     # the points' layer (6) lies in the ceiling between them: the beam at 5 and 4 is clear
-    assert _clustering._in_sight(feat, [a], [b], S).all()
+    assert _merge_tree._in_sight(feat, [a], [b], S).all()
     # a lintel two layers deep across the corridor stops it
     lintel = busy.copy()
     lintel[4, :, 5:7] = True
-    assert not _clustering._in_sight(sight_features(lintel), [a], [b], S).any()
+    assert not _merge_tree._in_sight(sight_features(lintel), [a], [b], S).any()
     # so does a wall of cupboards a layer short of the ceiling, and a closed wall
     cupboards = busy.copy()
     cupboards[24, :, :6] = True
-    assert not _clustering._in_sight(sight_features(cupboards), [a], [b], S).any()
+    assert not _merge_tree._in_sight(sight_features(cupboards), [a], [b], S).any()

@@ -1,6 +1,6 @@
 """§3.3 extension: wide rooms split at the saddles of their wall clearance.
 
-The merge tree of §3.3 (``clustering.cluster_persistence``) reads the PF map capped at
+The merge tree of §3.3 (``merge_tree.cluster_persistence``) reads the PF map capped at
 ``pf_cap``: in rooms wider than about twice their height the anisotropic PF saturates at the
 distance to the ceiling, and furniture lowers the stack maxima there (docs/method.md). The cap
 keeps those dips from being taken for doorways, but it also makes every space wider than
@@ -27,8 +27,9 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from .clustering import first_maximum_positions, grow_within
+from .cell_graph import grow_within
 from .interior import fill_enclosed_holes
+from .merge_tree import first_maximum_positions
 
 _EIGHT = np.ones((3, 3), dtype=bool)
 

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from .clustering import grow_within
+from .cell_graph import grow_within
 
 
 def edge_census(room_map: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

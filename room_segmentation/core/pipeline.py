@@ -13,6 +13,7 @@ from typing import Callable, NamedTuple
 import numpy as np
 
 from . import (
+    cell_graph,
     clearance,
     clustering,
     connections,
@@ -152,7 +153,7 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
                                          params, rng)
 
     with prof.stage('clustering'):
-        feat = clustering.CellFeatures(cells=cells, xy=grid.cell_centres_xy(cells), pf=cell_pf,
+        feat = cell_graph.CellFeatures(cells=cells, xy=grid.cell_centres_xy(cells), pf=cell_pf,
                                        superpixel=superpixel, visibility=vis, top_z=top_z,
                                        busy=busy)
         cell_labels = clustering.cluster_cells(feat, params)
