@@ -113,4 +113,4 @@ def test_the_door_of_a_simulated_building_is_its_connection():
     assert np.hypot(*(c.centre_xy - layout.to_world(door.centre[None])[0])) < 0.3
     assert 0.5 <= c.width_m <= 1.3                  # a 0.9 m door, give or take a cell
     centre = seg.connection_centre(c)
-    assert centre[2] == pytest.approx(min(r.bbox_min[2] for r in seg.rooms), abs=0.05)
+    assert centre[2] == pytest.approx(0.0, abs=0.03)        # the rooms' floor: z = 0

@@ -133,6 +133,7 @@ def test_bag_round_trip(tmp_path, clouds, expected, storage):
         assert msg.area_m2 == pytest.approx(room.area_m2)
         assert msg.height_m == pytest.approx(room.height_m)
         assert msg.volume_m3 == pytest.approx(room.volume_m3)
+        assert msg.floor_z == pytest.approx(room.floor_z)
         area = 0.0
         for ring in msg.outline:
             signed = ring_area([[p.x, p.y] for p in ring.points])

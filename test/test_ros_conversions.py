@@ -198,17 +198,19 @@ def test_scaled_pf_map_without_positive_values():
 @pytest.mark.parametrize('up_axis', ['z', 'y'])
 def test_outline_rings_in_the_input_frame(up_axis):
     # an L of 4 cells and a neighbour, on a grid at (10, -2) with 0.5 m cells; the room's
-    # floor at 0.3 m: its one ring has 6 corners, at the floor, in the input frame
-    from types import SimpleNamespace
-
+    # floor at 0.3 m (a stray point at 0.1 m): its one ring has 6 corners, at the floor, in the
+    # input frame
     from core_fixtures import map_segmentation
+
+    from room_segmentation.core.result import Room
 
     room_map = np.full((6, 5), -1)
     room_map[1:4, 1:3] = 2
     room_map[4, 1] = 2
     room_map[1, 3] = 5
     seg = map_segmentation(VoxelGrid(np.array([10.0, -2.0, 0.0]), 0.5, (6, 5, 4)), room_map, [])
-    room = SimpleNamespace(room_id=2, bbox_min=np.array([0.0, 0.0, 0.3]))
+    room = Room(room_id=2, point_count=9, area_m2=1.25, centroid=np.zeros(3),
+                bbox_min=np.array([0.0, 0.0, 0.1]), bbox_max=np.ones(3), floor_z=0.3)
     (ring, hole), = conversions.outline_rings(seg, room, up_axis)
     assert not hole
     corners = [[1, 1], [5, 1], [5, 2], [4, 2], [4, 3], [1, 3]]   # counter-clockwise

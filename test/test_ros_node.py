@@ -287,6 +287,8 @@ def test_room_list_and_markers(session, building):
         assert msg.bbox_max.z == pytest.approx(room.bbox_max[2])
         assert msg.height_m == pytest.approx(room.height_m)    # the clear height and
         assert msg.volume_m3 == pytest.approx(room.volume_m3)  # volume of core.heights
+        assert msg.floor_z == pytest.approx(room.floor_z, abs=1e-9)
+        assert abs(msg.floor_z) < 0.05                          # the building's floor: z = 0
     # the room graph, as the library finds it
     connections = received['list'][-1].connections
     assert [(c.room_a, c.room_b) for c in connections] == [c.rooms for c in seg.connections]
@@ -315,7 +317,7 @@ def _check_outline(msg, room, seg):
     assert msg.outline and not msg.outline[0].hole
     for ring in msg.outline:
         xyz = np.array([[p.x, p.y, p.z] for p in ring.points])
-        assert np.allclose(xyz[:, 2], room.bbox_min[2])       # at the room's floor
+        assert np.allclose(xyz[:, 2], room.floor_z)           # at the room's floor
         signed = ring_area(xyz[:, :2])
         assert (signed < 0) == ring.hole                        # holes clockwise
         area += signed

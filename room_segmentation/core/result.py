@@ -111,6 +111,11 @@ class Room:
     volume_m3: float = float('nan')
     floor_z: float = float('nan')
 
+    @property
+    def floor_height(self) -> float:
+        """[m] ``floor_z``, or the room's lowest point (``bbox_min`` z) where no floor was seen."""
+        return float(self.floor_z) if np.isfinite(self.floor_z) else float(self.bbox_min[2])
+
     def to_dict(self) -> dict:
         return {
             'id': int(self.room_id),
@@ -274,9 +279,10 @@ class Segmentation:
                                 passable)
 
     def connection_centre(self, connection) -> np.ndarray:
-        """(3,) [m] a connection's centre in the z-up frame, at its rooms' mean lowest point."""
+        """(3,) [m] a connection's centre in the z-up frame, at its rooms' mean floor height."""
         rooms = [self.room_by_id(r) for r in connection.rooms]
-        floors = [r.bbox_min[2] for r in rooms if r is not None and np.isfinite(r.bbox_min[2])]
+        floors = [r.floor_height for r in rooms
+                  if r is not None and np.isfinite(r.floor_height)]
         z = float(np.mean(floors)) if floors else float('nan')
         return np.array([connection.centre_xy[0], connection.centre_xy[1], z])
 

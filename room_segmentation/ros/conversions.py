@@ -184,7 +184,7 @@ def outline_rings(seg: Segmentation, room: Any, up_axis: str = 'z',
     Returns
     -------
     list of ((K, 3) float64 ndarray [m], bool)
-        Each ring's corners at the room's floor height (``bbox_min`` z of the z-up frame) and
+        Each ring's corners at the room's floor height (``Room.floor_height``, z-up) and
         whether it bounds a hole: each piece's outer ring (counter-clockwise seen from above),
         then its holes (clockwise), the largest piece first (``Segmentation.room_outlines``).
     """
@@ -193,7 +193,7 @@ def outline_rings(seg: Segmentation, room: Any, up_axis: str = 'z',
         for k, ring in enumerate(rings):
             xyz = np.empty((len(ring), 3))
             xyz[:, :2] = ring
-            xyz[:, 2] = float(room.bbox_min[2])
+            xyz[:, 2] = room.floor_height
             out.append((from_z_up(xyz, up_axis), k > 0))
     return out
 
@@ -218,6 +218,7 @@ def _storey_room_messages(room_cls: Any, point_cls: Any, seg: Segmentation, stor
             bbox_min=point_cls(x=float(lo[0]), y=float(lo[1]), z=float(lo[2])),
             bbox_max=point_cls(x=float(hi[0]), y=float(hi[1]), z=float(hi[2])),
             height_m=float(room.height_m), volume_m3=float(room.volume_m3),
+            floor_z=float(room.floor_z),
             **({} if ring_cls is None else {'outline': outline})))
     return out
 
@@ -227,8 +228,8 @@ def room_markers(header: Any, result: Segmentation | BuildingSegmentation,
     """``rooms/markers``: room ids at the centroids, the rooms' outlines, the room graph.
 
     The outline is a LINE_LIST of the edges of the room's outline rings (:func:`outline_rings`,
-    on its storey's room map), drawn at the floor of the room (its bounding-box minimum
-    height), for the rooms of every storey; per storey, the room graph (ns ``room_graph``:
+    on its storey's room map), drawn at the floor of the room (``Room.floor_height``), for the
+    rooms of every storey; per storey, the room graph (ns ``room_graph``:
     lines from the rooms' centroids to each of their connections, :func:`_graph_marker`). A
     DELETEALL marker first clears older rooms in RViz.
 

@@ -25,6 +25,11 @@ geometry_msgs/Point bbox_max
 float64 height_m
 float64 volume_m3
 
+# Height of the room's floor along the up axis [m] (z, or y for a y-up cloud): the median over
+# its map cells of the floor surface, not moved by a stray point under the floor as bbox_min
+# is. NaN when no floor was seen.
+float64 floor_z
+
 # The room's outline on its storey's room map: for each piece of the room (most rooms have one,
 # the largest first), its outer boundary, then the boundaries of its holes.
 OutlineRing[] outline
