@@ -85,10 +85,39 @@ def test_a_cloud_in_feet_gets_a_warning(three_rooms):
                               np.array([r.area_m2 for r in seg.rooms])) is None
     feet = segment_rooms(scan.points / 0.3048)
     assert any('convert them to metres (x 0.3048)' in w for w in feet.warnings)
-    # area-weighted: one tall hall among small rooms warns only when it holds most floor
+    # a hall among rooms of an ordinary height does not warn, however much floor it holds
+    # (a warehouse with its offices); a tall hall alone, or rooms all tall, do
     assert tall_rooms_warning(np.array([9.0, 2.5, 2.5]), np.array([10.0, 20.0, 20.0])) is None
-    line = tall_rooms_warning(np.array([9.0, 2.5, np.nan]), np.array([60.0, 20.0, 20.0]))
+    assert tall_rooms_warning(np.array([9.0, 3.0, 3.0, 3.0]),
+                              np.array([400.0, 20.0, 20.0, 20.0])) is None
+    line = tall_rooms_warning(np.array([9.0, np.nan]), np.array([60.0, 20.0]))
     assert line.startswith('the rooms are 9.0 m high') and TALL_ROOM_M < 9.0
+    assert tall_rooms_warning(np.array([8.2, 8.5, 6.9, 9.0, 2.0]), np.ones(5)) is not None
+
+
+def test_a_warehouse_hall_with_offices_reads_its_height_and_gets_no_feet_warning():
+    # a 24 x 16 m hall under a 9 m roof holding 80 % of the floor, two 3 m offices and a
+    # store along its south side, one door each
+    hall = Room(np.array([[0, 5], [24, 5], [24, 21], [0, 21]], float), Ceiling(9.0), 'hall')
+    side = [Room(np.array([[x0, 0], [x1, 0], [x1, 5], [x0, 5]], float), Ceiling(3.0), f's{k}')
+            for k, (x0, x1) in enumerate(((0, 4), (4, 8), (8, 24)))]
+    layout = Layout([hall] + side, outline=np.array([[0, 0], [24, 0], [24, 21], [0, 21]], float),
+                    wall_thickness=0.25)
+    for k in (1, 2, 3):
+        layout.add_door(0, k, along=0.5)
+    scan = simulate(layout, seed=1, n_points=300_000)
+    seg = segment_rooms(scan.points)
+    by_gt = {}
+    for room in seg.rooms:
+        mine = scan.gt_labels[seg.labels == room.room_id]
+        if room.area_m2 >= 4.0 and (mine >= 0).any():
+            by_gt.setdefault(int(np.bincount(mine[mine >= 0]).argmax()), []).append(room)
+    assert sorted(by_gt) == [0, 1, 2, 3]
+    (hall_found,) = by_gt[0]
+    assert hall_found.area_m2 == pytest.approx(24 * 16, rel=0.08)
+    assert hall_found.height_m == pytest.approx(9.0, abs=0.06)
+    assert all(r.height_m == pytest.approx(3.0, abs=0.06) for k in (1, 2, 3) for r in by_gt[k])
+    assert seg.warnings == []                        # not "in feet": the offices are 3 m
 
 
 def test_a_large_cloud_reads_every_kth_point_for_the_heights(three_rooms, monkeypatch):

@@ -137,7 +137,7 @@ def _mean_height_in(z: np.ndarray, cell: np.ndarray, k: np.ndarray,
 
 
 TALL_ROOM_M = 6.0
-"""Median clear height [m] above which the rooms may be in feet (:func:`tall_rooms_warning`)."""
+"""Clear height [m] above which the rooms may be in feet (:func:`tall_rooms_warning`)."""
 
 
 def tall_rooms_warning(height_m: np.ndarray, area_m2: np.ndarray) -> str | None:
@@ -151,18 +151,20 @@ def tall_rooms_warning(height_m: np.ndarray, area_m2: np.ndarray) -> str | None:
     Returns
     -------
     str or None
-        When the area-weighted median clear height exceeds ``TALL_ROOM_M``: a hall or a
-        warehouse, or a cloud in feet (a 2.5 m room reads 8.2 "m", its doors 3 m wide, and
-        the segmentation goes wrong). Centimetres and millimetres are caught earlier, by the
-        size of the voxel grid.
+        When even the lower quartile of the rooms' clear heights (rooms counted alike, not by
+        area) exceeds ``TALL_ROOM_M``: a cloud in feet, where every room is tall (a 2.5 m room
+        reads 8.2 "m", a door's lintel 6.9 "m", and the segmentation goes wrong), or a tall
+        hall on its own. A warehouse or a hall with offices, stores or toilets beside it at an
+        ordinary height does not warn, however much of the floor the hall holds.
+        Centimetres and millimetres are caught earlier, by the size of the voxel grid.
     """
     known = np.isfinite(height_m) & (area_m2 > 0)
     if not known.any():
         return None
-    order = np.argsort(height_m[known])
-    weight = np.cumsum(area_m2[known][order])
-    median = float(height_m[known][order][np.searchsorted(weight, 0.5 * weight[-1])])
-    if median <= TALL_ROOM_M:
+    low = float(np.percentile(height_m[known], 25, method='lower'))
+    if low <= TALL_ROOM_M:
         return None
-    return (f'the rooms are {median:.1f} m high (median clear height); if the coordinates are '
-            'in feet, convert them to metres (x 0.3048) and segment again')
+    median = float(np.median(height_m[known]))
+    return (f'the rooms are {median:.1f} m high (median clear height; three in four over'
+            f' {TALL_ROOM_M:.0f} m); if the coordinates are in feet, convert them to metres'
+            ' (x 0.3048) and segment again')
