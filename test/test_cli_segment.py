@@ -343,6 +343,8 @@ def test_two_storey_building_is_segmented_storey_by_storey(tmp_path):
     for k, mine in ((0, slice(0, n)), (1, slice(n, None))):
         ids = set(report['storeys'][k]['room_ids'])
         assert len(ids) == 2 and {r['id'] for r in report['rooms'] if r['storey'] == k} == ids
+        for room in (r for r in report['rooms'] if r['storey'] == k):   # on its own floor
+            assert room['floor_z'] == pytest.approx(2.9 * k, abs=0.03), room
         keep = labels[mine] >= 0
         assert keep.mean() > 0.9 and set(labels[mine][keep]) == ids
         assert adjusted_rand_score(gt[keep], labels[mine][keep]) > 0.9
