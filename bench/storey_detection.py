@@ -5,10 +5,12 @@
                                                [--slab 0.3] [--overhang 0.5]
 
 For each map the scan is given to ``storeys.find_storeys`` (on the occupancy grid the pipeline
-builds, default parameters) three ways: alone (one storey expected), with a copy of itself
-``--slab`` metres above its highest point (two expected), and with that copy also moved along
-x by ``--overhang`` times the map's x extent, so that part of the upper storey has nothing
-under it (two expected). Prints a Markdown table of the counts per suite and the maps where a
+gives it, ``pipeline.storey_occupancy``, default parameters) four ways: alone (one storey
+expected), with a copy of itself ``--slab`` metres above its highest point (two expected),
+with that copy also moved along x by ``--overhang`` times the map's x extent, so that part of
+the upper storey has nothing under it (two expected), and on the copy with the lower map's
+points within 0.1 m of its floor left out (the ground removed by a mapping stack; two
+expected). Prints a Markdown table of the counts per suite and the maps where a
 count is not the expected one, for docs/method.md ("Storeys").
 """
 
@@ -20,16 +22,18 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from room_segmentation.core import SegmentationParams, storeys, voxel_grid
+from room_segmentation.core.pipeline import storey_occupancy
 from room_segmentation.evaluation.suites import build_suite
 
-WAYS = ('alone', 'on a copy', 'overhanging')
-EXPECTED = (1, 2, 2)
+WAYS = ('alone', 'on a copy', 'overhanging', 'on a copy, no ground')
+EXPECTED = (1, 2, 2, 2)
 
 
 def _count(points: np.ndarray, params: SegmentationParams) -> int:
     grid = voxel_grid.make_grid(points, params.voxel_size, params.max_voxels, params.grid_phase)
     occupied = voxel_grid.occupancy(grid, voxel_grid.voxel_indices(grid, points))
-    return storeys.find_storeys(points, occupied, float(grid.origin[2]), params.voxel_size,
+    return storeys.find_storeys(points, storey_occupancy(occupied, params),
+                                float(grid.origin[2]), params.voxel_size,
                                 params.storey_min_height, params.storey_min_share).count
 
 
@@ -41,8 +45,10 @@ def _detect(job: tuple) -> tuple:
     params = SegmentationParams()
     copy = points + [0.0, 0.0, points[:, 2].max() - points[:, 2].min() + slab]
     moved = copy + [overhang * float(np.ptp(points[:, 0])), 0.0, 0.0]
+    ground = points[:, 2] <= points[:, 2].min() + 0.1
     counts = tuple(_count(cloud, params) for cloud in
-                   (points, np.vstack([points, copy]), np.vstack([points, moved])))
+                   (points, np.vstack([points, copy]), np.vstack([points, moved]),
+                    np.vstack([points[~ground], copy])))
     return suite, name, counts
 
 

@@ -144,6 +144,29 @@ def test_every_storey_segmented_alone_with_ids_unique_across_storeys(two_storeys
     assert answers[0] == 0 and answers[1] == alone[1].room_at(xy[None])[0] + shift
 
 
+def test_two_storeys_without_the_ground_floor_are_two(two_storeys, one_storey):
+    # a mapping stack removed the ground: the lower storey's points within 0.1 m of its floor
+    # are left out, so its free space stands on nothing (the floor is laid at the walls' feet
+    # for finding the storeys, as the interior step lays it); each room keeps its own id
+    points, n_lower = two_storeys
+    ground = np.zeros(len(points), dtype=bool)
+    ground[:n_lower] = points[:n_lower, 2] < 0.1
+    cloud = points[~ground]
+    building = segment_storeys(cloud, PERSISTENCE)
+    assert len(building.storeys) == 2 and not building.errors
+    np.testing.assert_allclose(building.levels.floors, [0.0, SLAB_TOP], atol=0.2)
+    labels, lower = building.labels, np.arange(len(cloud)) < n_lower - ground.sum()
+    room = np.concatenate([one_storey[1], one_storey[1]])[~ground]
+    for mine, ids in ((lower, {0, 1}), (~lower, {2, 3})):
+        assert set(labels[mine & (labels >= 0)]) == ids
+        for side in (0, 1):                          # one room per room, on each storey
+            got = labels[mine & (room == side) & (labels >= 0)]
+            assert np.bincount(got).max() / len(got) > 0.95
+    # with the ground, nothing is laid and the storeys are those found before
+    assert segment_storeys(points, PERSISTENCE).levels.floors == pytest.approx(
+        building.levels.floors, abs=0.2)
+
+
 def test_a_single_storey_cloud_is_one_result(one_storey):
     building = segment_storeys(one_storey[0], PERSISTENCE)
     assert len(building.storeys) == 1 and building.levels is None

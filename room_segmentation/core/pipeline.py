@@ -245,13 +245,31 @@ def voxelize(points: np.ndarray, params: SegmentationParams,
                                 'some axis, so no room volume can be enclosed')
     point_voxel = voxel_grid.voxel_indices(grid, pts)
     occupied = _occupancy(grid, pts, point_voxel, params, progress)
-    found = storeys.find_storeys(pts, occupied, float(grid.origin[2]), s,
-                                 params.storey_min_height, params.storey_min_share)
+    found = storeys.find_storeys(pts, storey_occupancy(occupied, params),
+                                 float(grid.origin[2]), s, params.storey_min_height,
+                                 params.storey_min_share)
     if found.count > 1 or params.storey > 0:
         pts, keep, grid, point_voxel, occupied = _one_storey(pts, keep, found, params)
         if progress is not None:
             progress(f'storey {params.storey} of {found.count}: {len(pts)} points')
     return pts, keep, grid, point_voxel, occupied
+
+
+def storey_occupancy(occupied: np.ndarray, params: SegmentationParams) -> np.ndarray:
+    """``occupied`` with the floor of a cloud without its floor laid, for finding storeys.
+
+    A storey is a room-high free run standing on a floor (:mod:`.storeys`). Where the ground
+    floor's points were left out, the lowest storey's free space stands on nothing, so a
+    cloud of two storeys would be found as one, and a room and the room above it would share
+    an id. The floor that :func:`lay_floors` lays later, behind the same gate
+    (``interior.lay_missing_floor``: most non-empty stacks lifted a wall height above the foot
+    of their nearest wall), is laid here too; a cloud with its floor is left as it is.
+    """
+    if params.missing_floor_min_height <= 0:
+        return occupied
+    height, reach, _ = floor_step_voxels(params)
+    return interior.lay_missing_floor(occupied, height, params.missing_floor_min_share,
+                                      reach)[0]
 
 
 def busy_voxels(occupied: np.ndarray, params: SegmentationParams,
