@@ -13,6 +13,7 @@ room_segmentation_node:
     up_axis: 'z'  # Which input axis points up: 'z' or 'y'
     query_tolerance: 0.3  # rooms/get_room_id: a point in no room takes the nearest room within this distance [m]
     map_storey: 0  # Several storeys: the storey (0 = lowest) of rooms/pf_map and rooms/room_map
+    stable_room_ids: true  # A growing map segmented again: each room keeps the id of the last result's room it overlaps
     outline_tolerance: 0.0  # Room outlines (rooms/list, markers): 0 = exact cell edges; else simplified within [m]
     # --- algorithm ---
     voxel_size: 0.18  # Voxel edge length [m] (§3.1: "a side length of 18cm").

@@ -19,6 +19,9 @@ NODE_KEYS = [
      'rooms/get_room_id: a point in no room takes the nearest room within this distance [m]'),
     ('map_storey', '0',
      'Several storeys: the storey (0 = lowest) of rooms/pf_map and rooms/room_map'),
+    ('stable_room_ids', 'true',
+     "A growing map segmented again: each room keeps the id of the last result's room it"
+     ' overlaps'),
     ('outline_tolerance', '0.0',
      'Room outlines (rooms/list, markers): 0 = exact cell edges; else simplified within [m]'),
 ]

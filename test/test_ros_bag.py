@@ -21,6 +21,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from room_segmentation.core import SegmentationParams, segment_rooms, segment_storeys
 from room_segmentation.core.outlines import ring_area
+from room_segmentation.core.room_ids import carry_room_ids
 from room_segmentation.io.axes import from_z_up, to_z_up
 from room_segmentation.render.palette import room_colours
 from room_segmentation.ros import bag_tools
@@ -225,6 +226,24 @@ def test_bag_every_nth_skips_clouds_that_cannot_be_segmented(tmp_path, clouds, c
     assert stamps == [2 * 10**9, 3 * 10**9]  # the 200-point cloud is too small
     assert 'cloud 0 (t=1.000 s) skipped' in capsys.readouterr().err
     assert any(out.glob('*.mcap'))
+
+
+def test_bag_every_nth_carries_the_room_ids_from_cloud_to_cloud(tmp_path, clouds):
+    # the west part of the building, then all of it: the second cloud's rooms keep the ids
+    # of the first's (core.room_ids), as the node's stable_room_ids; --fresh-room-ids does not
+    west = clouds[-1][clouds[-1][:, 0] < 7.5]
+    in_bag = write_bag(tmp_path / 'in', [west, clouds[-1]], 'sqlite3')
+    first, whole = segment_storeys(west), segment_storeys(clouds[-1])
+    carried = carry_room_ids(first, whole)
+    assert not np.array_equal(carried.labels, whole.labels)     # the ids do move here
+    for extra, labels in (((), carried.labels), (('--fresh-room-ids',), whole.labels)):
+        out = tmp_path / f'out{len(extra)}'
+        args = bag_args(str(in_bag), '--topic', TOPIC, '--every', '1', '--output', str(out),
+                        *extra)
+        assert bag_tools.run_bag(args) == 0
+        clouds_out = [m for _, m in read_outputs(out)['/rooms/cloud']]
+        np.testing.assert_array_equal(read_labelled_cloud(clouds_out[0])[1], first.labels)
+        np.testing.assert_array_equal(read_labelled_cloud(clouds_out[1])[1], labels)
 
 
 @pytest.mark.parametrize('argv, message', [

@@ -36,8 +36,14 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E
 from sensor_msgs.msg import PointCloud2, PointField  # noqa: E402
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
-from room_segmentation.core import SegmentationParams, segment_rooms  # noqa: E402
+from room_segmentation.core import (  # noqa: E402
+    BuildingSegmentation,
+    SegmentationParams,
+    segment_rooms,
+    segment_storeys,
+)
 from room_segmentation.core.outlines import ring_area  # noqa: E402
+from room_segmentation.core.room_ids import carry_room_ids  # noqa: E402
 from room_segmentation.render.palette import room_colours  # noqa: E402
 from room_segmentation.ros.pointcloud2 import read_labelled_cloud  # noqa: E402
 from room_segmentation.simulation import make_demo_building  # noqa: E402
@@ -111,8 +117,10 @@ class Probe:
         request.point.point.x, request.point.point.y, request.point.point.z = x, y, 1.0
         return self.call(self.room_id, request)
 
-    def set_parameter(self, name: str, value: float | int | str):
-        if isinstance(value, str):
+    def set_parameter(self, name: str, value: float | int | str | bool):
+        if isinstance(value, bool):
+            v = ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=value)
+        elif isinstance(value, str):
             v = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
         elif isinstance(value, int):
             v = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
@@ -555,7 +563,17 @@ def serve_building_again(probe: Probe, points: np.ndarray, log: Path) -> None:
 
     The building is sent with a stamp of its own, so a re-segmentation of the cloud before
     it (after a parameter change) is not taken for it, and sent again if that one came last.
+    Its rooms are numbered afresh (``stable_room_ids`` off for it), as the library numbers
+    them, not carried over from the cloud served before it.
     """
+    assert probe.set_parameter('stable_room_ids', False).successful
+    try:
+        _serve_building_again(probe, points, log)
+    finally:
+        assert probe.set_parameter('stable_room_ids', True).successful
+
+
+def _serve_building_again(probe: Probe, points: np.ndarray, log: Path) -> None:
     for _ in range(2):
         before = probe.counts()
         probe.pub.publish(xyz_cloud(points, stamp=4321))
@@ -564,6 +582,33 @@ def serve_building_again(probe: Probe, points: np.ndarray, log: Path) -> None:
         if probe.received['cloud'][-1].header.stamp.sec == 4321:
             return
     raise AssertionError('the node does not serve the building again')
+
+
+def test_a_growing_map_keeps_its_room_ids(session, building):
+    """stable_room_ids: after the building, its west part (a map cut back), then all of it."""
+    points, seg = building
+    probe, log = session['probe'], session['log']
+    west = points[points[:, 0] < 7.5]
+    # what the library gives: each result renumbered from the one before (core.room_ids)
+    fresh = segment_storeys(west)
+    first = carry_room_ids(BuildingSegmentation([seg]), fresh)
+    whole = carry_room_ids(first, segment_storeys(points))
+    assert not np.array_equal(first.labels, fresh.labels)  # the ids do move here
+    np.testing.assert_array_equal(whole.labels, seg.labels)  # the rooms keep their ids
+    try:
+        for cloud, expected, stamp in ((west, first, 111), (points, whole, 222)):
+            before = probe.counts()
+            probe.pub.publish(xyz_cloud(cloud, stamp=stamp))
+            assert served(probe, len(cloud), before, stamp=stamp), log.read_text()[-3000:]
+            np.testing.assert_array_equal(read_labelled_cloud(probe.received['cloud'][-1])[1],
+                                          expected.labels)
+            assert [r.room_id for r in probe.received['list'][-1].rooms] == [
+                r.room_id for r in expected.rooms]
+        room = whole.rooms[0]
+        assert probe.room_at(*room.centroid[:2]).room_id == room.room_id
+    finally:
+        serve_building_again(probe, points, log)
+    assert probe.room_at(*seg.rooms[0].centroid[:2]).room_id == seg.rooms[0].room_id
 
 
 def test_every_storey_of_a_multi_storey_cloud_is_served(session, building):
@@ -681,8 +726,11 @@ def test_a_band_of_walls_is_served_with_rooms(session, building):
     probe, log = session['probe'], session['log']
     floor = np.percentile(points[:, 2], 1.0)
     band = points[np.abs(points[:, 2] - (floor + 1.05)) < 0.95]
-    expected = segment_rooms(band, SegmentationParams())
-    assert abs(expected.n_rooms - seg.n_rooms) <= 1   # a floor was laid inside the walls
+    fresh = segment_rooms(band, SegmentationParams())
+    assert abs(fresh.n_rooms - seg.n_rooms) <= 1      # a floor was laid inside the walls
+    # stable_room_ids: the band's rooms take the ids of the building's rooms they cover
+    (expected,) = carry_room_ids(BuildingSegmentation([seg]),
+                                 BuildingSegmentation([fresh])).storeys
     before = probe.counts()
     probe.pub.publish(xyz_cloud(band))
     try:

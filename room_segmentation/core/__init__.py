@@ -13,7 +13,8 @@ from .result import (
 
 __all__ = [
     'BuildingSegmentation', 'MultiStoreyError', 'Room', 'Segmentation', 'SegmentationError',
-    'SegmentationParams', 'StageReport', 'VoxelGrid', 'segment_rooms', 'segment_storeys',
+    'SegmentationParams', 'StageReport', 'VoxelGrid', 'carry_room_ids', 'segment_rooms',
+    'segment_storeys',
 ]
 
 
@@ -22,6 +23,13 @@ def segment_rooms(points, params=None, progress=None):
     from .pipeline import segment_rooms as _segment_rooms
 
     return _segment_rooms(points, params=params, progress=progress)
+
+
+def carry_room_ids(previous, current, min_share=0.5):
+    """``current`` renumbered from ``previous``; see :func:`.room_ids.carry_room_ids`."""
+    from .room_ids import carry_room_ids as _carry_room_ids
+
+    return _carry_room_ids(previous, current, min_share)
 
 
 def segment_storeys(points, params=None, progress=None):

@@ -465,7 +465,7 @@ class SegmentationParams:
 NODE_ONLY_KEYS = frozenset({
     'input_qos_reliability', 'input_qos_durability', 'input_qos_depth', 'min_interval_s',
     'use_sim_time', 'publish_markers', 'up_axis', 'query_tolerance', 'map_storey',
-    'outline_tolerance',
+    'outline_tolerance', 'stable_room_ids',
 })
 """Keys of config/room_segmentation.yaml that belong to the ROS node, not to the algorithm."""
 

@@ -27,6 +27,7 @@ import numpy as np
 
 from room_segmentation.core import SegmentationParams, segment_storeys
 from room_segmentation.core.result import OUTLINE_TOLERANCE
+from room_segmentation.core.room_ids import carry_room_ids
 from room_segmentation.io.axes import UP_AXES, to_z_up
 from room_segmentation.ros import conversions
 from room_segmentation.ros.msg_types import MsgTypes, rosbags_types
@@ -77,6 +78,10 @@ def configure_bag_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentPa
                         help='simplify the room outlines of /rooms/list within M metres,'
                              ' neighbouring rooms sharing their edges (default 0: the room'
                              " map's cell edges), as the node's outline_tolerance")
+    parser.add_argument('--fresh-room-ids', action='store_true',
+                        help='number the rooms of each cloud 0, 1, ... afresh (default: each'
+                             " cloud's rooms keep the ids of the rooms they overlap in the"
+                             " cloud before, as the node's stable_room_ids)")
     return parser
 
 
@@ -202,8 +207,12 @@ def ros2_cloud(types: MsgTypes, msg: Any) -> Any:
 def segmentation_messages(types: MsgTypes, msg: Any, params: SegmentationParams,
                           up_axis: str = 'z', map_storey: int = 0,
                           room_types: tuple | None = None,
-                          outline_tolerance: float = 0.0) -> tuple[dict[str, Any], Any]:
+                          outline_tolerance: float = 0.0,
+                          previous: Any = None) -> tuple[dict[str, Any], Any]:
     """Segment one cloud, every storey alone; the output messages by topic, and the result.
+
+    With ``previous`` (the BuildingSegmentation of the cloud before, in the same frame) the
+    rooms keep the ids of the rooms they overlap there (``core.room_ids.carry_room_ids``).
 
     The labelled cloud holds every storey; the two maps are those of storey ``map_storey``
     (the nearest segmented one when it is not there), as the node publishes them. With
@@ -224,7 +233,7 @@ def segmentation_messages(types: MsgTypes, msg: Any, params: SegmentationParams,
     points = cloud_to_xyz(msg)
     if len(points) == 0:
         raise CloudFormatError('cloud has no finite point')
-    building = segment_storeys(to_z_up(points, up_axis), params)
+    building = carry_room_ids(previous, segment_storeys(to_z_up(points, up_axis), params))
     header = _header(types, msg.header)
     labels = building.labels
     rgb = conversions.point_colours(labels)
@@ -296,7 +305,8 @@ def _run_bag(args: argparse.Namespace) -> Path:
         if not indices:
             raise BagError(f'topic {args.topic} has no messages')
         results = list(_segment_clouds(reader, store, args.topic, indices, params, args.up,
-                                       args.map_storey, args.outline_tolerance))
+                                       args.map_storey, args.outline_tolerance,
+                                       not args.fresh_room_ids))
     finally:
         reader.close()
     if not results:
@@ -307,7 +317,8 @@ def _run_bag(args: argparse.Namespace) -> Path:
 
 def _segment_clouds(reader: Any, store: Any, topic: str, indices: list[int],
                     params: SegmentationParams, up_axis: str, map_storey: int,
-                    outline_tolerance: float) -> Iterator[tuple[int, dict[str, Any]]]:
+                    outline_tolerance: float,
+                    stable_ids: bool = True) -> Iterator[tuple[int, dict[str, Any]]]:
     types = rosbags_types(store)
     room_types = (tuple(store.types[f'room_segmentation_interfaces/msg/{n}']
                         for n in INTERFACE_MESSAGES)
@@ -316,11 +327,14 @@ def _segment_clouds(reader: Any, store: Any, topic: str, indices: list[int],
         print('room-segmentation: note: the bag gets no /rooms/list: the message definitions'
               ' of room_segmentation_interfaces were not found (build it:'
               ' scripts/build_interfaces.sh, or source its colcon workspace)', file=sys.stderr)
+    last: tuple[str, Any] | None = None      # (frame, result) of the last cloud segmented
     for k, stamp, msg in iter_clouds(reader, topic, indices):
         started = time.monotonic()
+        previous = (last[1] if stable_ids and last is not None
+                    and last[0] == msg.header.frame_id else None)
         try:
             messages, seg = segmentation_messages(types, msg, params, up_axis, map_storey,
-                                                  room_types, outline_tolerance)
+                                                  room_types, outline_tolerance, previous)
         except ValueError as exc:
             if len(indices) == 1:
                 raise
@@ -332,6 +346,7 @@ def _segment_clouds(reader: Any, store: Any, topic: str, indices: list[int],
               file=sys.stderr)
         for line in seg.warnings:
             print(f'room-segmentation: warning: cloud {k}: {line}', file=sys.stderr)
+        last = (msg.header.frame_id, seg)
         yield stamp, messages
 
 

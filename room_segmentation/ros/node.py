@@ -29,6 +29,7 @@ from room_segmentation.core import (
 )
 from room_segmentation.core.pipeline import check_up_axis
 from room_segmentation.core.result import map_value_at
+from room_segmentation.core.room_ids import carry_room_ids
 from room_segmentation.io.axes import to_z_up
 from room_segmentation.ros import conversions
 from room_segmentation.ros.msg_types import rclpy_types
@@ -260,6 +261,11 @@ class RoomSegmentationNode(Node):
             self._last_cloud = msg  # re-segmented when an algorithm parameter changes
             points_z_up = to_z_up(points, up_axis)
             building = segment_storeys(points_z_up, params, self._stage_done)
+            previous = self._result
+            if (self._node_values['stable_room_ids'] and previous is not None
+                    and previous.up_axis == up_axis
+                    and previous.header.frame_id == msg.header.frame_id):
+                building = carry_room_ids(previous.building, building)
         except ValueError as exc:  # CloudFormatError, SegmentationError, bad parameters
             if self._shutting_down():
                 return

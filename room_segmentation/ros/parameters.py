@@ -61,6 +61,12 @@ NODE_PARAMETERS: dict[str, NodeParameter] = {
         'A rooms/get_room_id point whose room-map cell is in no room gets the room of the'
         ' nearest room cell within this distance [m]: the room map stops about a voxel short'
         ' of walls and of furniture up to the ceiling; 0 = the cell only.'),
+    'stable_room_ids': NodeParameter(
+        True, Boolean(),
+        'Carry the room ids of the last result over to the next (a growing map segmented'
+        " again): a room keeps its id when it overlaps the last result's room of that id on"
+        " at least half of the smaller one's floor; new rooms take ids no room had"
+        ' (core.room_ids). False: every result numbers its rooms 0, 1, ... afresh.'),
     'outline_tolerance': NodeParameter(
         0.0, OUTLINE_TOLERANCE,
         'Room outlines in rooms/list, rooms/get_room_id and rooms/markers: 0 = the cell edges'
