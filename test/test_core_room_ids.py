@@ -54,6 +54,8 @@ def test_a_split_a_merge_and_a_new_room_by_hand():
     assert [r.room_id for r in out.rooms] == [1]
     # nothing to carry from
     assert carry_room_ids(None, _building(split)).rooms[0].room_id == 3
+    with pytest.raises(ValueError, match=r'min_share must be a number in \(0, 1\], got 0'):
+        carry_room_ids(_building(before), _building(split), min_share=0)
 
 
 def test_a_storey_above_a_one_storey_result_gets_new_ids():

@@ -48,7 +48,14 @@ def carry_room_ids(previous: BuildingSegmentation | None, current: BuildingSegme
     BuildingSegmentation
         ``current`` with every room id (labels, room maps, rooms) renumbered; ids stay unique
         across the storeys.
+
+    Raises
+    ------
+    ValueError
+        ``min_share`` outside (0, 1].
     """
+    if not 0.0 < min_share <= 1.0:
+        raise ValueError(f'min_share must be a number in (0, 1], got {min_share!r}')
     if previous is None or not previous.results or not current.results:
         return current
     shared, new_area = _overlaps(previous, current)
