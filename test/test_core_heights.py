@@ -79,6 +79,23 @@ def test_heights_and_volumes_of_simulated_rooms(three_rooms):
     assert seg.warnings == []
 
 
+def test_a_cloud_without_its_floor_gets_its_floors_and_heights(three_rooms):
+    # the floor's points left out (a mapping stack removed the ground): the floor laid at the
+    # walls' feet gives each room its floor and clear height, not those of its desk tops
+    scan, seg, ceilings = three_rooms
+    cut = scan.points[:, 2] > 0.1
+    floorless = segment_rooms(scan.points[cut])
+    truth = {0: 2.4, 1: 3.1, 2: 2.5}
+    found = {}
+    for room in floorless.rooms:
+        mine = scan.gt_labels[cut][floorless.labels == room.room_id]
+        found[int(np.bincount(mine[mine >= 0]).argmax())] = room
+    assert sorted(found) == [0, 1, 2]
+    for gt_room, room in found.items():
+        assert 0.0 <= room.floor_z <= 0.1 + 0.18      # the wall's foot, within a voxel
+        assert room.height_m == pytest.approx(truth[gt_room], abs=0.2)
+
+
 def test_a_cloud_in_feet_gets_a_warning(three_rooms):
     scan, seg, _ = three_rooms
     assert tall_rooms_warning(np.array([r.height_m for r in seg.rooms]),

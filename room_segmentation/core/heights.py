@@ -46,7 +46,8 @@ class RoomHeights(NamedTuple):
 
 
 def room_heights(z: np.ndarray, point_voxel: np.ndarray, busy: np.ndarray,
-                 room_map: np.ndarray, voxel_size: float) -> RoomHeights:
+                 room_map: np.ndarray, voxel_size: float, laid: np.ndarray | None = None,
+                 z0: float = 0.0) -> RoomHeights:
     """Floor height, clear height and volume of every room of ``room_map``.
 
     Parameters
@@ -61,6 +62,14 @@ def room_heights(z: np.ndarray, point_voxel: np.ndarray, busy: np.ndarray,
     room_map : (nx, ny) int ndarray
         Room id per cell, -1 for none.
     voxel_size : float [m]
+    laid : (nx, ny, nz) bool ndarray, optional
+        Busy voxels that hold no point (a floor laid where the cloud left it out,
+        ``pipeline.lay_floors``; also wall tops carried up). A cell whose floor voxel is a
+        laid one at the bottom of its stack has its floor at the bottom of that voxel (the
+        foot of the nearest wall), so a cloud without its floor still gets its rooms' floors
+        and clear heights, not those of the desk tops (the lowest surfaces with points).
+    z0 : float [m]
+        Height of the grid's bottom (for ``laid``).
 
     Returns
     -------
@@ -77,6 +86,12 @@ def room_heights(z: np.ndarray, point_voxel: np.ndarray, busy: np.ndarray,
     floor_z = _mean_height_in(z, cell, k, floor_k)
     ceiling_z = _mean_height_in(z, cell, k, ceiling_k)
     del cell, k
+    if laid is not None:       # a laid floor: a lone busy voxel at the bottom of its stack
+        stacks = np.flatnonzero(floor_k >= 0)
+        flat = busy.reshape(-1, nz)
+        lone = (np.argmax(flat[stacks], axis=1) == floor_k[stacks]) & laid.reshape(-1, nz)[
+            stacks, floor_k[stacks]]
+        floor_z[stacks[lone]] = z0 + floor_k[stacks[lone]] * voxel_size
     rooms = room_map.ravel()
     out = RoomHeights(*(np.full(n_rooms, np.nan) for _ in range(3)))
     cell_area = voxel_size ** 2

@@ -181,7 +181,8 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
         labels[keep] = labeling.label_points(voxel_labels, point_voxel)
 
     with prof.stage('room_facts'):
-        heights = room_heights(pts[:, 2], point_voxel, busy, room_map, s)
+        heights = room_heights(pts[:, 2], point_voxel, busy, room_map, s, busy & ~occupied,
+                               float(grid.origin[2]))
         rooms = _room_facts(pts, labels[keep], room_map, s, heights)
         line = tall_rooms_warning(np.array([r.height_m for r in rooms]),
                                   np.array([r.area_m2 for r in rooms]))
