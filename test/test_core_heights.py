@@ -94,6 +94,11 @@ def test_a_cloud_without_its_floor_gets_its_floors_and_heights(three_rooms):
     for gt_room, room in found.items():
         assert 0.0 <= room.floor_z <= 0.1 + 0.18      # the wall's foot, within a voxel
         assert room.height_m == pytest.approx(truth[gt_room], abs=0.2)
+    # cut to a band of 0.1-2.0 m (walls, no ceiling): no room has a height, though shelf and
+    # cupboard tops stand over a few of its cells
+    band = segment_rooms(scan.points[cut & (scan.points[:, 2] < 2.0)])
+    assert band.n_rooms >= 2
+    assert all(np.isnan(r.height_m) and np.isnan(r.volume_m3) for r in band.rooms)
 
 
 def test_a_cloud_in_feet_gets_a_warning(three_rooms):

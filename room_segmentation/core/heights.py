@@ -13,7 +13,8 @@ rooms) lies above the highest run, so it does not count either. Per room:
   under a sloped ceiling the median one;
 * ``volume_m3`` = the sum over its cells of (ceiling - ``floor_z``) x cell area, the median
   height standing in for cells whose ceiling was not seen (one run only, or a "ceiling" under
-  ``MIN_CEILING_M``: a table top in a scan without a ceiling). Furniture does not reduce it:
+  ``MIN_CEILING_M``: a table top in a scan without a ceiling). A room with a ceiling over
+  fewer than ``MIN_CEILING_SHARE`` of its cells has neither. Furniture does not reduce it:
   the room's volume is that between its floor and its ceiling.
 
 A cloud of more than ``MAX_POINTS`` points is read one point in k for this (a mean per voxel
@@ -28,6 +29,13 @@ import numpy as np
 
 MIN_CEILING_M = 1.2
 """A cell's ceiling less than this [m] above the room's floor is taken as not seen."""
+
+MIN_CEILING_SHARE = 0.05
+"""A room whose ceiling is seen over fewer than this share of its cells has no height: in a
+cloud cut to a band of heights (walls, no ceiling) the tops of shelves and cupboards, over 1-2 %
+of a room's cells, would stand in for it. Scans with a ceiling see it over 80-99 % of a
+synthetic room's cells and 3-91 % of an extruded ROSE2 room's (fragments seen through a door
+the least)."""
 
 MAX_POINTS = 2_000_000
 """At most about this many points (every k-th of a larger cloud) give the surface heights: a
@@ -109,7 +117,7 @@ def room_heights(z: np.ndarray, point_voxel: np.ndarray, busy: np.ndarray,
         out.floor_z[rid] = base
         heights = ceiling_z[cells] - base
         seen = np.isfinite(heights) & (heights >= MIN_CEILING_M)
-        if not seen.any():
+        if seen.mean() < MIN_CEILING_SHARE:        # no ceiling: a shelf top is not one
             continue
         median = float(np.median(heights[seen]))
         out.height_m[rid] = median
