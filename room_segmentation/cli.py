@@ -116,6 +116,10 @@ def _add_segment_parser(subparsers) -> None:
                    help='segment storey K (0 = lowest) of a multi-storey cloud alone (overrides '
                         'the parameter file); without it every storey is segmented, each alone, '
                         'and a picture is written per storey (NAME_storeyK.png)')
+    p.add_argument('--ids-from', metavar='EARLIER.ply', type=Path,
+                   help="an earlier run's labelled PLY (--output) of the same building, in the"
+                        ' same frame: each room takes the id of the room it overlaps there, on'
+                        " at least half of the smaller one's floor (a rescan keeps its ids)")
     p.add_argument('-q', '--quiet', action='store_true', help='no progress messages on stderr')
     p.set_defaults(handler=_run_segment)
 
@@ -445,7 +449,7 @@ def segment_command(args: argparse.Namespace) -> SegmentRun:
     CliError, PointCloudFormatError, SegmentationError
         With one-line messages; no output file exists afterwards.
     """
-    from .core import segment_storeys
+    from .core import carry_room_ids, segment_storeys
     from .io import read_points
     from .io.axes import to_z_up
 
@@ -453,10 +457,13 @@ def segment_command(args: argparse.Namespace) -> SegmentRun:
     log = _progress(args.quiet)
     params = _load_params(args)
     outputs = _planned_outputs(args)
+    earlier = _earlier_ids(args)
     points = read_points(args.input)
     read_seconds = time.perf_counter() - start
     log(f'read {len(points)} points from {args.input}: {read_seconds:.2f} s')
     segmentation = segment_storeys(to_z_up(points, args.up), params, progress=log)
+    if earlier is not None:
+        segmentation = carry_room_ids(earlier, segmentation)
     if len(segmentation.storeys) == 1:
         segmentation = segmentation.storeys[0]
     else:
@@ -473,6 +480,24 @@ def segment_command(args: argparse.Namespace) -> SegmentRun:
         log(f'wrote {len(run.written)} file(s): {time.perf_counter() - write_start:.2f} s')
     run.seconds = time.perf_counter() - start
     return run
+
+
+def _earlier_ids(args: argparse.Namespace):
+    """``--ids-from``: the earlier run's labelled points (z up) as a ``LabelledCloud``, or None."""
+    path = getattr(args, 'ids_from', None)
+    if path is None:
+        return None
+    from .core.room_ids import LabelledCloud
+    from .evaluation.commands import EvaluationInputError, read_labelled_ply
+    from .io.axes import to_z_up
+
+    try:
+        points, labels = read_labelled_ply(Path(path))
+    except EvaluationInputError as exc:
+        raise CliError(f'--ids-from: {exc}') from None
+    except (OSError, ValueError) as exc:
+        raise CliError(f'--ids-from: {path}: not a labelled PLY ({_one_line(exc)})') from None
+    return LabelledCloud(to_z_up(points, args.up), labels)
 
 
 def _progress(quiet: bool) -> Callable[[str], None]:

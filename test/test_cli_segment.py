@@ -364,3 +364,47 @@ def test_two_storey_building_is_segmented_storey_by_storey(tmp_path):
         report = json.loads((tmp_path / 'out' / 'report.json').read_text())
         assert report['params']['storey'] == k and len(report['rooms']) == 2
         assert 'storeys' not in report and (out / 'pf.png').is_file()
+
+
+def test_ids_from_an_earlier_run_keep_the_rooms_ids(tmp_path):
+    # a first run's labelled PLY with its ids changed (as another run might have numbered
+    # them), then a rescan: another scan draw of the same building, segmented afresh
+    from room_segmentation.io import write_labelled_ply
+
+    points, _ = two_room_building(seed=0)
+    write_ply(tmp_path / 'building.ply', points, double=True)
+    first = _segment(tmp_path, '--quiet')
+    assert first.returncode == 0, first.stderr
+    labels = np.load(tmp_path / 'out' / 'labels.npy')
+    earlier = np.where(labels >= 0, 7 - labels, -1)            # rooms 0, 1 -> 7, 6
+    write_labelled_ply(tmp_path / 'earlier.ply', points, earlier)
+    rescan, _ = two_room_building(seed=5)
+    write_ply(tmp_path / 'building.ply', rescan, double=True)
+    result = _segment(tmp_path, '--quiet', '--ids-from', 'earlier.ply')
+    assert result.returncode == 0, result.stderr
+    carried = np.load(tmp_path / 'out' / 'labels.npy')
+    assert sorted(set(carried[carried >= 0].tolist())) == [6, 7]
+    # each room under the earlier run's id: x < 4.5 m is the west room in both scans
+    west_before = np.bincount(earlier[(points[:, 0] < 4.5) & (earlier >= 0)]).argmax()
+    west_now = rescan[:, 0] < 4.5
+    assert np.bincount(carried[west_now & (carried >= 0)]).argmax() == west_before
+    report = json.loads((tmp_path / 'out' / 'report.json').read_text())
+    assert sorted(r['id'] for r in report['rooms']) == [6, 7]
+
+
+@pytest.mark.parametrize('content, message', [
+    (None, '--ids-from: missing.ply: no such file'),
+    ('ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n'
+     'property float z\nend_header\n0 0 0\n', 'needs x, y, z and room_id'),
+])
+def test_ids_from_a_bad_file_is_one_error_line(tmp_path, content, message):
+    points, _ = two_room_building(seed=0)
+    write_ply(tmp_path / 'building.ply', points, double=True)
+    if content is not None:
+        (tmp_path / 'missing.ply').write_text(content)
+    result = _segment(tmp_path, '--quiet', '--ids-from', 'missing.ply')
+    assert result.returncode == 1
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('room-segmentation: error: '), lines
+    assert message in lines[0]
+    assert not any((tmp_path / 'out').iterdir())              # nothing written

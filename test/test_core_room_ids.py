@@ -119,3 +119,21 @@ def test_a_growing_map_keeps_the_ids_of_its_rooms(demo):
     assert len(set(after.values())) == len(set(fresh.values()))
     assert sorted(r.room_id for r in carried.rooms) == sorted(set(carried.labels[
         carried.labels >= 0].tolist()))
+
+
+def test_ids_from_an_earlier_scan_as_labelled_points(demo):
+    # an earlier run's labelled points (what segment --output keeps), its ids shuffled; the
+    # same rooms found again take those ids
+    from room_segmentation.core.room_ids import LabelledCloud
+
+    points, gt, seg = demo
+    shuffle = np.random.default_rng(1).permutation(seg.n_rooms) + 20
+    earlier = np.where(seg.labels >= 0, shuffle[np.maximum(seg.labels, 0)], -1)
+    carried = carry_room_ids(LabelledCloud(points, earlier), seg)
+    np.testing.assert_array_equal(carried.labels, earlier)
+    assert sorted(r.room_id for r in carried.rooms) == sorted(shuffle.tolist())
+    # a labelled cloud of another storey's heights says nothing here
+    high = LabelledCloud(points + [0.0, 0.0, 10.0], earlier)
+    assert [r.room_id for r in carry_room_ids(high, seg).rooms] == list(range(seg.n_rooms))
+    with pytest.raises(ValueError, match='needs \\(N, 3\\) points and N labels'):
+        LabelledCloud(points, earlier[:-1])

@@ -15,11 +15,15 @@ are taken largest overlap first, so each id goes to one room at most:
 
 The floor is compared on the new result's room-map cells, looked up in the previous result's
 room map at 1 m above the new storey's floor (so the storeys of a building are told apart).
+The previous result may also be a labelled cloud (:class:`LabelledCloud`: an earlier scan's
+points with the room ids a run gave them, as ``segment --output`` writes them); its points
+within the new storey's heights give each plan cell the id most of them carry.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -30,13 +34,80 @@ LOOKUP_HEIGHT = 1.0
 previous result."""
 
 
-def carry_room_ids(previous: BuildingSegmentation | None, current: BuildingSegmentation,
-                   min_share: float = 0.5) -> BuildingSegmentation:
+@dataclass(frozen=True)
+class LabelledCloud:
+    """An earlier result as labelled points: what ``segment --output`` keeps of a run.
+
+    Attributes
+    ----------
+    points : (N, 3) float ndarray [m]
+        z up.
+    labels : (N,) int ndarray
+        Room id per point, -1 = none.
+    """
+
+    points: np.ndarray
+    labels: np.ndarray
+
+    def __post_init__(self):
+        if self.points.ndim != 2 or self.points.shape[1] != 3 or len(self.points) != len(
+                self.labels):
+            raise ValueError(f'a labelled cloud needs (N, 3) points and N labels, got'
+                             f' {self.points.shape} and {np.shape(self.labels)}')
+
+    def room_map(self, cell: float, z_low: float = -np.inf, z_high: float = np.inf
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """Plan cells (``cell`` [m]), each with the room most of its points in z_low..z_high carry.
+
+        Returns
+        -------
+        keys : (K, 2) int64 ndarray
+            Cell indices (floor(x / cell), floor(y / cell)), sorted.
+        rooms : (K,) int64 ndarray
+        """
+        z = self.points[:, 2]
+        use = (self.labels >= 0) & (z >= z_low) & (z <= z_high) & np.isfinite(z)
+        ij = np.floor(self.points[use, :2] / cell).astype(np.int64)
+        pairs, counts = np.unique(np.column_stack([ij, self.labels[use]]), axis=0,
+                                  return_counts=True)
+        order = np.lexsort((-counts, pairs[:, 1], pairs[:, 0]))   # per cell, most points first
+        pairs = pairs[order]
+        first = np.ones(len(pairs), dtype=bool)
+        first[1:] = np.any(pairs[1:, :2] != pairs[:-1, :2], axis=1)
+        return pairs[first, :2], pairs[first, 2]
+
+    def rooms_at(self, xy: np.ndarray, cell: float, z_low: float, z_high: float) -> np.ndarray:
+        """(M,) the room of the plan cell of each of ``xy`` : (M, 2) [m] (-1: none)."""
+        keys, rooms = self.room_map(cell, z_low, z_high)
+        out = np.full(len(xy), -1, dtype=np.int64)
+        if len(keys) == 0:
+            return out
+        ij = np.floor(np.asarray(xy) / cell).astype(np.int64)
+        lo = np.minimum(keys.min(axis=0), ij.min(axis=0))
+        span = np.maximum(keys.max(axis=0), ij.max(axis=0)) - lo + 1
+        flat_keys = (keys[:, 0] - lo[0]) * span[1] + (keys[:, 1] - lo[1])
+        flat = (ij[:, 0] - lo[0]) * span[1] + (ij[:, 1] - lo[1])
+        at = np.searchsorted(flat_keys, flat)
+        hit = at < len(flat_keys)
+        hit[hit] = flat_keys[at[hit]] == flat[hit]
+        out[hit] = rooms[at[hit]]
+        return out
+
+    def areas(self, cell: float) -> dict[int, float]:
+        """Room id -> its floor [m2]: the plan cells where most points carry it."""
+        _, rooms = self.room_map(cell)
+        ids, counts = np.unique(rooms, return_counts=True)
+        return {int(i): float(c) * cell * cell for i, c in zip(ids, counts)}
+
+
+def carry_room_ids(previous: BuildingSegmentation | LabelledCloud | None,
+                   current: BuildingSegmentation, min_share: float = 0.5
+                   ) -> BuildingSegmentation:
     """``current`` with its room ids carried over from ``previous`` where the rooms overlap.
 
     Parameters
     ----------
-    previous : BuildingSegmentation or None
+    previous : BuildingSegmentation, LabelledCloud or None
         The last result, in the same frame (None: ``current`` is returned as it is).
     current : BuildingSegmentation
         The new result.
@@ -56,10 +127,15 @@ def carry_room_ids(previous: BuildingSegmentation | None, current: BuildingSegme
     """
     if not 0.0 < min_share <= 1.0:
         raise ValueError(f'min_share must be a number in (0, 1], got {min_share!r}')
-    if previous is None or not previous.results or not current.results:
+    if previous is None or not current.results:
+        return current
+    if isinstance(previous, LabelledCloud):
+        old_area = previous.areas(current.results[0][1].grid.voxel_size)
+    elif previous.results:
+        old_area = {r.room_id: r.area_m2 for r in previous.rooms}
+    else:
         return current
     shared, new_area = _overlaps(previous, current)
-    old_area = {r.room_id: r.area_m2 for r in previous.rooms}
     ids: dict[int, int] = {}
     taken: set[int] = set()
     for area, new, old in sorted(((a, n, o) for (n, o), a in shared.items()),
@@ -79,7 +155,7 @@ def carry_room_ids(previous: BuildingSegmentation | None, current: BuildingSegme
         current.levels, dict(current.errors))
 
 
-def _overlaps(previous: BuildingSegmentation, current: BuildingSegmentation
+def _overlaps(previous: BuildingSegmentation | LabelledCloud, current: BuildingSegmentation
               ) -> tuple[dict[tuple[int, int], float], dict[int, float]]:
     """Floor [m2] shared by each (new room, old room) pair, and the floor of each new room."""
     shared: dict[tuple[int, int], float] = {}
@@ -93,7 +169,12 @@ def _overlaps(previous: BuildingSegmentation, current: BuildingSegmentation
         ids, counts = np.unique(new, return_counts=True)
         new_area.update({int(i): float(c) * cell_area for i, c in zip(ids, counts)})
         xy = seg.grid.cell_centres_xy(cells)
-        old = _previous_rooms(previous, xy, float(seg.grid.origin[2]) + LOOKUP_HEIGHT)
+        if isinstance(previous, LabelledCloud):          # its points at this storey's heights
+            bottom = float(seg.grid.origin[2])
+            old = previous.rooms_at(xy, seg.grid.voxel_size, bottom,
+                                    bottom + seg.grid.shape[2] * seg.grid.voxel_size)
+        else:
+            old = _previous_rooms(previous, xy, float(seg.grid.origin[2]) + LOOKUP_HEIGHT)
         both = old >= 0
         found, counts = np.unique(np.column_stack([new[both], old[both]]), axis=0,
                                   return_counts=True)
