@@ -2,6 +2,7 @@
 """Room ids across the updates of a growing map: fresh numbering against carried ids.
 
     .venv/bin/python bench/room_ids.py [--jobs 2] [--steps 0.4,0.6,0.8,1.0] [--from-east]
+    .venv/bin/python bench/room_ids.py --rescan [--jobs 2]
 
 Each synthetic building is "mapped" in steps: its points with x below that share of its x
 extent, then more, up to all of them (a SLAM map that grows along the building); with
@@ -12,6 +13,11 @@ node's ``stable_room_ids`` does). A ground-truth room counts between two steps w
 wholly in the earlier one (99 % of its points) and has its own id there (no other such room
 has most of its points under that id); it keeps its id when most of its points carry the same
 id in the later step. Prints the kept / counted rooms per building and over the suite.
+
+``--rescan`` instead scans each building twice (scan draws 0 and 1, the same building and
+frame: a survey repeated) and numbers the second scan afresh or from the first scan's labelled
+points (``core.room_ids.LabelledCloud``, what ``segment --ids-from`` reads); a room counts when
+it has its own id in the first scan.
 """
 
 from __future__ import annotations
@@ -72,6 +78,25 @@ def _measure(job: tuple) -> dict:
     return {'name': name, 'counted': counted, **kept}
 
 
+def _rescan(job: tuple) -> dict:
+    name = job[0]
+    from room_segmentation.core import carry_room_ids, segment_storeys
+    from room_segmentation.core.room_ids import LabelledCloud
+    from room_segmentation.evaluation.suites import build_suite
+
+    scans = [next(c for c in build_suite('synthetic', scan_seed=k) if c.name == name).load()
+             for k in (0, 1)]
+    first = segment_storeys(scans[0].points)
+    fresh = segment_storeys(scans[1].points)
+    carried = carry_room_ids(LabelledCloud(scans[0].points, first.labels), fresh)
+    before = _ids_of_rooms(first.labels, scans[0].gt_labels)
+    own = [g for g in before if list(before.values()).count(before[g]) == 1]
+    after = {k: _ids_of_rooms(v.labels, scans[1].gt_labels)
+             for k, v in (('fresh', fresh), ('carried', carried))}
+    return {'name': name, 'counted': len(own),
+            **{k: sum(after[k].get(g) == before[g] for g in own) for k in after}}
+
+
 def main(argv: list[str] | None = None) -> int:
     from room_segmentation.evaluation.suites import SYNTHETIC_BUILDINGS
 
@@ -80,12 +105,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--steps', default='0.4,0.6,0.8,1.0',
                     help='shares of the x extent mapped at each step')
     ap.add_argument('--from-east', action='store_true', help='grow the map from the high-x end')
+    ap.add_argument('--rescan', action='store_true',
+                    help='a second scan of each building numbered from the first')
     args = ap.parse_args(argv)
     steps = [float(v) for v in args.steps.split(',') if v]
     jobs = [(f'synthetic_{k:02d}', steps, args.from_east)
             for k in range(len(SYNTHETIC_BUILDINGS))]
     with mp.get_context('spawn').Pool(max(1, args.jobs)) as pool:
-        rows = pool.map(_measure, jobs)
+        rows = pool.map(_rescan if args.rescan else _measure, jobs)
     print('| building | rooms counted | ids kept, fresh numbering | ids kept, carried |')
     print('|---|---|---|---|')
     for r in rows:
