@@ -13,9 +13,9 @@ rooms) lies above the highest run, so it does not count either. Per room:
   under a sloped ceiling the median one;
 * ``volume_m3`` = the sum over its cells of (ceiling - ``floor_z``) x cell area, the median
   height standing in for cells whose ceiling was not seen (one run only, or a "ceiling" under
-  ``MIN_CEILING_M``: a table top in a scan without a ceiling). A room with a ceiling over
-  fewer than ``MIN_CEILING_SHARE`` of its cells has neither. Furniture does not reduce it:
-  the room's volume is that between its floor and its ceiling.
+  ``MIN_CEILING_M``: a table top in a scan without a ceiling). Furniture does not reduce it:
+  the room's volume is that between its floor and its ceiling. A room with a ceiling over
+  fewer than ``MIN_CEILING_SHARE`` of its cells has neither height nor volume.
 
 A cloud of more than ``MAX_POINTS`` points is read one point in k for this (a mean per voxel
 needs few points).
