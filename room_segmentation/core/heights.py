@@ -74,8 +74,9 @@ def room_heights(z: np.ndarray, point_voxel: np.ndarray, busy: np.ndarray,
         Busy voxels that hold no point (a floor laid where the cloud left it out,
         ``pipeline.lay_floors``; also wall tops carried up). A cell whose floor voxel is a
         laid one at the bottom of its stack has its floor at the bottom of that voxel (the
-        foot of the nearest wall), so a cloud without its floor still gets its rooms' floors
-        and clear heights, not those of the desk tops (the lowest surfaces with points).
+        foot of the nearest wall), and a room with such cells takes its floor from them
+        alone, so a cloud without its floor still gets its rooms' floors and clear heights,
+        not those of the desk tops (the lowest surfaces with points).
     z0 : float [m]
         Height of the grid's bottom (for ``laid``).
 
@@ -94,12 +95,14 @@ def room_heights(z: np.ndarray, point_voxel: np.ndarray, busy: np.ndarray,
     floor_z = _mean_height_in(z, cell, k, floor_k)
     ceiling_z = _mean_height_in(z, cell, k, ceiling_k)
     del cell, k
+    on_laid = np.zeros(len(floor_z), dtype=bool)
     if laid is not None:       # a laid floor: a lone busy voxel at the bottom of its stack
         stacks = np.flatnonzero(floor_k >= 0)
         flat = busy.reshape(-1, nz)
         lone = (np.argmax(flat[stacks], axis=1) == floor_k[stacks]) & laid.reshape(-1, nz)[
             stacks, floor_k[stacks]]
-        floor_z[stacks[lone]] = z0 + floor_k[stacks[lone]] * voxel_size
+        on_laid[stacks[lone]] = True
+        floor_z[on_laid] = z0 + floor_k[on_laid] * voxel_size
     rooms = room_map.ravel()
     out = RoomHeights(*(np.full(n_rooms, np.nan) for _ in range(3)))
     cell_area = voxel_size ** 2
@@ -109,7 +112,8 @@ def room_heights(z: np.ndarray, point_voxel: np.ndarray, busy: np.ndarray,
         cells = order[bounds[rid]:bounds[rid + 1]]
         if len(cells) == 0:
             continue
-        floors = floor_z[cells]
+        # where a floor was laid in the room, it is the floor (not the desk tops beside it)
+        floors = floor_z[cells[on_laid[cells]]] if on_laid[cells].any() else floor_z[cells]
         floors = floors[np.isfinite(floors)]
         if len(floors) == 0:
             continue
