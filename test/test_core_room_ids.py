@@ -6,7 +6,7 @@ import pytest
 
 from room_segmentation.core import BuildingSegmentation, segment_storeys
 from room_segmentation.core.result import Room, VoxelGrid
-from room_segmentation.core.room_ids import _renumbered, carry_room_ids
+from room_segmentation.core.room_ids import carry_room_ids, renumbered
 from room_segmentation.core.storeys import Storeys
 from room_segmentation.simulation import make_demo_building
 
@@ -93,7 +93,7 @@ def test_a_shuffled_numbering_is_undone(demo):
     points, gt, seg = demo
     ids = {r.room_id: k for k, r in zip(np.random.default_rng(3).permutation(seg.n_rooms) + 10,
                                         seg.rooms)}
-    shuffled = BuildingSegmentation([_renumbered(seg.storeys[0], ids)])
+    shuffled = BuildingSegmentation([renumbered(seg.storeys[0], ids)])
     assert not np.array_equal(shuffled.labels, seg.labels)
     back = carry_room_ids(seg, shuffled)
     np.testing.assert_array_equal(back.labels, seg.labels)

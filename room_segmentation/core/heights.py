@@ -87,7 +87,7 @@ def room_heights(z: np.ndarray, point_voxel: np.ndarray, busy: np.ndarray,
     """
     nz = busy.shape[2]
     n_rooms = int(room_map.max()) + 1 if room_map.size else 0
-    floor_k, ceiling_k = _floor_and_ceiling_voxels(busy)
+    floor_k, ceiling_k, lowest_k = _floor_and_ceiling_voxels(busy)
     step = max(1, len(z) // MAX_POINTS)            # every step-th point: a mean per voxel
     z, point_voxel = z[::step], point_voxel[::step]
     cell = point_voxel // nz
@@ -98,9 +98,8 @@ def room_heights(z: np.ndarray, point_voxel: np.ndarray, busy: np.ndarray,
     on_laid = np.zeros(len(floor_z), dtype=bool)
     if laid is not None:       # a laid floor: a lone busy voxel at the bottom of its stack
         stacks = np.flatnonzero(floor_k >= 0)
-        flat = busy.reshape(-1, nz)
-        lone = (np.argmax(flat[stacks], axis=1) == floor_k[stacks]) & laid.reshape(-1, nz)[
-            stacks, floor_k[stacks]]
+        lone = (lowest_k[stacks] == floor_k[stacks]) & laid.reshape(-1, nz)[stacks,
+                                                                             floor_k[stacks]]
         on_laid[stacks[lone]] = True
         floor_z[on_laid] = z0 + floor_k[on_laid] * voxel_size
     rooms = room_map.ravel()
@@ -129,11 +128,13 @@ def room_heights(z: np.ndarray, point_voxel: np.ndarray, busy: np.ndarray,
     return out
 
 
-def _floor_and_ceiling_voxels(busy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(nx * ny,) int: each stack's floor voxel and ceiling voxel layer, -1 where it has none.
+def _floor_and_ceiling_voxels(busy: np.ndarray
+                              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(nx * ny,) int: each stack's floor voxel, ceiling voxel and lowest busy voxel layer.
 
     The floor voxel is the top of the stack's lowest busy run, the ceiling voxel the bottom of
-    its highest; a stack with one run (or none) has neither.
+    its highest; a stack with one run (or none) has neither (-1). The lowest busy voxel is 0
+    for an empty stack.
     """
     nx, ny, nz = busy.shape
     flat = busy.reshape(nx * ny, nz)
@@ -145,7 +146,7 @@ def _floor_and_ceiling_voxels(busy: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     floor = np.argmax(above, axis=1) - 1
     ceiling = nz - np.argmax(below[:, ::-1], axis=1)
     ok = flat.any(axis=1) & above.any(axis=1) & below.any(axis=1) & (floor < ceiling)
-    return np.where(ok, floor, -1), np.where(ok, ceiling, -1)
+    return np.where(ok, floor, -1), np.where(ok, ceiling, -1), lowest
 
 
 def _mean_height_in(z: np.ndarray, cell: np.ndarray, k: np.ndarray,

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from contextlib import contextmanager
-import dataclasses
 from functools import partial
 import os
 import threading
@@ -40,6 +39,7 @@ from .result import (
     StageReport,
     VoxelGrid,
 )
+from .room_ids import renumbered
 
 
 def _rss_bytes() -> int:
@@ -499,10 +499,7 @@ def _renumbered(seg: Segmentation, offset: int) -> Segmentation:
     """``seg`` with every room id shifted by ``offset`` (labels, room map, rooms)."""
     if offset == 0:
         return seg
-    return dataclasses.replace(
-        seg, labels=np.where(seg.labels >= 0, seg.labels + offset, -1).astype(np.int32),
-        room_map=np.where(seg.room_map >= 0, seg.room_map + offset, -1).astype(np.int32),
-        rooms=[dataclasses.replace(r, room_id=r.room_id + offset) for r in seg.rooms])
+    return renumbered(seg, {r.room_id: r.room_id + offset for r in seg.rooms})
 
 
 def _split_along_walls(room_map, busy, dom, params):

@@ -151,7 +151,7 @@ def carry_room_ids(previous: BuildingSegmentation | LabelledCloud | None,
         if room.room_id not in ids:
             ids[room.room_id] = next(fresh)
     return BuildingSegmentation(
-        [None if seg is None else _renumbered(seg, ids) for seg in current.storeys],
+        [None if seg is None else renumbered(seg, ids) for seg in current.storeys],
         current.levels, dict(current.errors))
 
 
@@ -200,8 +200,11 @@ def _previous_rooms(previous: BuildingSegmentation, xy: np.ndarray, z: float) ->
     return seg.room_at(xy).astype(np.int64)
 
 
-def _renumbered(seg: Segmentation, ids: dict[int, int]) -> Segmentation:
-    """``seg`` with room id r renamed ``ids[r]`` (labels, room map, rooms sorted by id)."""
+def renumbered(seg: Segmentation, ids: dict[int, int]) -> Segmentation:
+    """``seg`` with room id r renamed ``ids[r]`` (labels, room map, rooms sorted by id).
+
+    ``ids`` must name every room of ``seg``; ids it does not name become -1.
+    """
     top = max(max(ids, default=-1), int(seg.room_map.max(initial=-1)),
               int(seg.labels.max(initial=-1))) + 1
     table = np.full(top + 1, -1, dtype=np.int32)          # the last slot maps -1 to -1
