@@ -7,7 +7,7 @@ import pytest
 from sklearn.metrics import adjusted_rand_score
 
 from room_segmentation.core import SegmentationParams, segment_rooms
-from room_segmentation.evaluation.metrics import floor_metrics, sample_cell_map
+from room_segmentation.evaluation.metrics import floor_metrics, rasterize_labels, sample_cell_map
 from room_segmentation.simulation import (
     ScannerModel,
     office_building,
@@ -15,6 +15,7 @@ from room_segmentation.simulation import (
     simulate,
     two_room_layout,
 )
+from room_segmentation.simulation.floor_plans import floor_plan_building
 
 
 def _score(scan):
@@ -53,6 +54,27 @@ def test_three_rooms_rotated_sloped_furnished(seed):
     angle = np.degrees(np.arctan2(dom1[1], dom1[0])) % 90.0
     assert min(abs(angle - 33.0), abs(angle - 33.0 + 90), abs(angle - 33.0 - 90)) < 4.0
 
+
+
+@pytest.mark.slow
+def test_rooms_that_open_onto_one_another_without_a_corridor():
+    # two slanted, turned floor plans (walls at 65-115 deg), rooms joined by doors directly,
+    # some by double doors; 14 rooms in all: at most one room error, mean IoU 85 %
+    errors, iou, rooms = 0, [], 0
+    for seed in (1, 2):
+        layout = floor_plan_building(seed=seed, slant_deg=25.0, yaw_deg=15.0, width=(9, 11),
+                                     depth=(7, 9))
+        scan = simulate(layout, seed=seed, n_points=200_000)
+        seg = segment_rooms(scan.points)
+        raster, origin = scan.gt_raster(0.05)
+        m = floor_metrics(raster, rasterize_labels(scan.points[:, :2], seg.labels, origin,
+                                                   0.05, raster.shape))
+        errors += m.room_errors
+        rooms += m.n_gt_rooms
+        iou.append(m.iou_mean_gt)
+    assert rooms == 14
+    assert errors <= 1
+    assert np.mean(iou) >= 85.0
 
 @pytest.mark.slow
 def test_office_scanned_by_a_robot_lidar_with_a_narrow_field_of_view():

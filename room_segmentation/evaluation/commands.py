@@ -306,13 +306,13 @@ def _select(cases, maps: str | None):
 def run_benchmark(args: argparse.Namespace) -> int:
     """Run ``benchmark``; returns 0, 1 on bad input, 3 with --check when a bar is missed."""
     from .benchmark import check_bars, markdown_report, run_suite, summarize
-    from .suites import build_suite
+    from .suites import SIMULATED_SUITES, build_suite
 
     try:
         params = _params(args)
-        if args.map_density is not None and args.suite == 'synthetic':
+        if args.map_density is not None and args.suite in SIMULATED_SUITES:
             raise EvaluationInputError('--map-density sets the scans of the ipa and rose2 maps; '
-                                       'the synthetic scans take --points')
+                                       f'the {args.suite} scans take --points')
         cases = _select(build_suite(args.suite, args.data, n_points=args.points,
                                     scan_seed=args.scan_seed, map_density=args.map_density),
                         args.maps)
@@ -401,6 +401,8 @@ def _relative(target: Path, start: Path) -> str:
 
 
 def _command_line(args) -> str:
+    from .suites import SIMULATED_SUITES
+
     parts = ['room-segmentation', 'benchmark', args.suite]
     if args.maps:
         parts += ['--maps', args.maps]
@@ -416,6 +418,6 @@ def _command_line(args) -> str:
         parts += ['--map-density', f'{args.map_density:g}']
     if args.tag:
         parts += ['--tag', args.tag]
-    if args.suite == 'synthetic' and args.points != 300_000:
+    if args.suite in SIMULATED_SUITES and args.points != 300_000:
         parts += ['--points', str(args.points)]
     return ' '.join(shlex.quote(p) for p in parts)

@@ -9,6 +9,9 @@
   scanned with the same seeds as ``ipa``: figures on maps the parameters were never looked at
   on.
 * ``rose2``: the 4 ROSE2 laser-SLAM maps.
+* ``floor_plans``: 16 seeded simulated buildings of another kind, added after every parameter
+  was set and never tuned on: no corridor, rooms cut from the footprint by recursive partition
+  walls and joined by doors to each other (:mod:`room_segmentation.simulation.floor_plans`).
 
 Map cases read ``DATA/ipa_room_segmentation/test_maps`` and ``DATA/rose2_luperto/full_maps``
 where DATA is ``--data``, ``$ROOM_SEGMENTATION_DATA`` or ``../shared/data`` next to the
@@ -24,7 +27,9 @@ from typing import Callable
 
 import numpy as np
 
-SUITES = ('synthetic', 'ipa', 'rose2', 'ipa_trashbins')
+SUITES = ('synthetic', 'ipa', 'rose2', 'ipa_trashbins', 'floor_plans')
+SIMULATED_SUITES = ('synthetic', 'floor_plans')
+"""The suites whose scans the simulator draws (their density is ``--points``)."""
 
 IPA_MAPS = (
     'Freiburg101_scan', 'Freiburg52_scan', 'Freiburg79_scan', 'NLB', 'lab_a_scan', 'lab_b_scan',
@@ -141,6 +146,35 @@ SYNTHETIC_BUILDINGS: tuple[dict, ...] = (
 MISSING_SCANNERS = {3: 0.3, 13: 0.3, 19: 0.3}
 """Synthetic case index -> fraction of tripods dropped (rooms seen only through doors)."""
 
+FLOOR_PLAN_BUILDINGS: tuple[dict, ...] = (
+    dict(clutter='normal'),
+    dict(clutter='light', yaw_deg=23.0),
+    dict(clutter='heavy'),
+    dict(clutter='none', yaw_deg=-51.0),
+    dict(clutter='normal', width=(16.0, 22.0), depth=(12.0, 16.0)),
+    dict(clutter='normal', sloped=True, yaw_deg=8.0),
+    dict(clutter='normal', extra_doors=0.6, double_doors=0.4),
+    dict(clutter='light', room_area=(4.0, 14.0), min_side=1.8),
+    # non-Manhattan: cuts turned up to 20-35 deg off the perpendicular
+    dict(clutter='normal', slant_deg=25.0),
+    dict(clutter='normal', slant_deg=35.0, yaw_deg=37.0),
+    dict(clutter='heavy', slant_deg=20.0, yaw_deg=-12.0),
+    dict(clutter='light', slant_deg=30.0, sloped=True),
+    dict(clutter='normal', slant_deg=25.0, width=(16.0, 22.0), depth=(12.0, 16.0),
+         yaw_deg=64.0),
+    dict(clutter='heavy', slant_deg=30.0, extra_doors=0.6),
+    dict(clutter='normal', slant_deg=20.0, room_area=(4.0, 14.0), min_side=1.8, yaw_deg=-29.0),
+    dict(clutter='normal', slant_deg=35.0, sloped=True, double_doors=0.5),
+)
+"""Keyword arguments of :func:`room_segmentation.simulation.floor_plans.floor_plan_building`,
+one per ``floor_plans`` case (case ``i``'s layout has seed ``FLOOR_PLAN_SEED_BASE + i``)."""
+
+FLOOR_PLAN_SEED_BASE = 500
+"""Layout seed of floor-plan case 0 (scan seeds as for every suite: :func:`scan_seed_of`)."""
+
+FLOOR_PLAN_MISSING_SCANNERS = {6: 0.3, 13: 0.3}
+"""Floor-plan case index -> fraction of tripods dropped (rooms seen only through doors)."""
+
 SCAN_SEED_STRIDE = 1000
 """Scan seed ``k`` draws case ``i``'s scan from seed ``i + k * SCAN_SEED_STRIDE``."""
 
@@ -157,8 +191,15 @@ def scan_seed_of(index: int, scan_seed: int) -> int:
     return index + SCAN_SEED_STRIDE * scan_seed
 
 
-def synthetic_tags(kwargs: dict, index: int) -> tuple[str, ...]:
-    """Descriptive tags of a synthetic case."""
+def _floor_plan_case(index: int, kwargs: dict, n_points: int, scan_seed: int) -> Case:
+    return Case(f'floor_plan_{index:02d}', 'floor_plans',
+                SyntheticLoader(index, kwargs, n_points, scan_seed, 'floor_plans'),
+                synthetic_tags(kwargs, index, FLOOR_PLAN_MISSING_SCANNERS))
+
+
+def synthetic_tags(kwargs: dict, index: int,
+                   missing: dict[int, float] = MISSING_SCANNERS) -> tuple[str, ...]:
+    """Descriptive tags of a simulated case (``missing``: its suite's dropped tripods)."""
     tags = []
     if kwargs.get('slant_deg') or kwargs.get('curved_end') or kwargs.get('sloped'):
         tags.append('non-manhattan')               # walls at 45-60 deg, curved or tilted
@@ -168,7 +209,7 @@ def synthetic_tags(kwargs: dict, index: int) -> tuple[str, ...]:
         tags.append('turned')
     if kwargs.get('clutter') == 'heavy':
         tags.append('heavy-clutter')
-    if index in MISSING_SCANNERS:
+    if index in missing:
         tags.append('missing-tripods')
     return tuple(tags)
 
@@ -181,14 +222,20 @@ class SyntheticLoader:
     kwargs: dict
     n_points: int
     scan_seed: int = 0
+    kind: str = 'synthetic'
 
     def __call__(self) -> Scan:
         from ..simulation import office_building, simulate
+        from ..simulation.floor_plans import floor_plan_building
 
-        layout = office_building(seed=self.index, **self.kwargs)
+        if self.kind == 'floor_plans':
+            layout = floor_plan_building(seed=FLOOR_PLAN_SEED_BASE + self.index, **self.kwargs)
+            missing = FLOOR_PLAN_MISSING_SCANNERS.get(self.index, 0.0)
+        else:
+            layout = office_building(seed=self.index, **self.kwargs)
+            missing = MISSING_SCANNERS.get(self.index, 0.0)
         scan = simulate(layout, seed=scan_seed_of(self.index, self.scan_seed),
-                        n_points=self.n_points,
-                        missing_scanners=MISSING_SCANNERS.get(self.index, 0.0))
+                        n_points=self.n_points, missing_scanners=missing)
         raster, origin = scan.gt_raster(0.05)
         return Scan(scan.points, scan.gt_labels, raster, origin, 0.05)
 
@@ -245,6 +292,9 @@ def build_suite(name: str, data: str | Path | None = None, n_points: int = 300_0
     if name == 'synthetic':
         return [_synthetic_case(i, kw, n_points, scan_seed)
                 for i, kw in enumerate(SYNTHETIC_BUILDINGS)]
+    if name == 'floor_plans':
+        return [_floor_plan_case(i, kw, n_points, scan_seed)
+                for i, kw in enumerate(FLOOR_PLAN_BUILDINGS)]
     root = data_root(data)
     if name in IPA_VARIANTS:
         folder = root / 'ipa_room_segmentation' / 'test_maps'

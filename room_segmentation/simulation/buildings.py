@@ -100,7 +100,7 @@ def office_building(seed: int = 0, n_north: int = 3, n_south: int = 2,
         for a, b in zip(ids[:-1], ids[1:]):
             if rng.random() < connecting_doors:
                 layout.add_door(a, b, along=rng.uniform(0.2, 0.8))
-    _add_windows(layout, rng)
+    add_windows(layout, rng, range(1, len(rooms)))
     furnish(layout, rng, clutter)
     return layout
 
@@ -161,11 +161,16 @@ def _side_rooms(widths: np.ndarray, ya: float, yb: float, slant: float, arc: _Ar
         else:
             east = np.array([[topx[k + 1], yb], [bottom[k + 1], ya]])
         poly = as_ccw(np.vstack([west[:1], east[::-1], west[1:]]))
-        rooms.append(Room(poly, _room_ceiling(poly, rng, sloped), f'{side} {k}'))
+        rooms.append(Room(poly, room_ceiling(poly, rng, sloped), f'{side} {k}'))
     return rooms
 
 
-def _room_ceiling(poly: np.ndarray, rng: np.random.Generator, sloped: bool) -> Ceiling:
+def room_ceiling(poly: np.ndarray, rng: np.random.Generator, sloped: bool) -> Ceiling:
+    """The ceiling of a room whose outline is ``poly`` : (K, 2) [m].
+
+    Flat and 2.6-3.0 m high, or (``sloped``) tilted by 6-14 degrees in a random direction and
+    at least 2.4 m above the floor everywhere over the room.
+    """
     if not sloped:
         return Ceiling(float(rng.uniform(2.6, 3.0)))
     slope = float(rng.uniform(6.0, 14.0))
@@ -178,8 +183,12 @@ def _room_ceiling(poly: np.ndarray, rng: np.random.Generator, sloped: bool) -> C
     return Ceiling(height, slope, direction)
 
 
-def _add_windows(layout: Layout, rng: np.random.Generator) -> None:
-    for i in range(1, len(layout.rooms)):
+def add_windows(layout: Layout, rng: np.random.Generator, rooms) -> None:
+    """Windows in the exterior walls of ``rooms`` (room ids).
+
+    Each exterior wall of at least 2.5 m gets one with probability 0.8, 1.0-1.6 m wide.
+    """
+    for i in rooms:
         p = as_ccw(layout.rooms[i].polygon)
         for e in layout.exterior_edges(i):
             length = np.linalg.norm(p[(e + 1) % len(p)] - p[e])

@@ -190,7 +190,7 @@ class Layout:
 
         ``along`` in [0, 1] places it along the longest shared stretch of wall.
         """
-        a0, a1 = _shared_edge(self.rooms[room_a].polygon, self.rooms[room_b].polygon)
+        a0, a1 = shared_edge(self.rooms[room_a].polygon, self.rooms[room_b].polygon)
         return self._add_opening(a0, a1, along, width, 0.0, height, 'door')
 
     def add_exterior_opening(self, room: int, edge: int, along: float = 0.5,
@@ -241,7 +241,7 @@ def _overlap(a0: np.ndarray, a1: np.ndarray, b0: np.ndarray, b1: np.ndarray) -> 
     return max(0.0, min(s[1], t[1]) - max(s[0], t[0]))
 
 
-def _shared_edge(pa: np.ndarray, pb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def shared_edge(pa: np.ndarray, pb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Ends (2,), (2,) of the longest collinear overlap between the edges of two polygons."""
     pa, pb = as_ccw(pa), as_ccw(pb)
     best, ends = 0.0, None
