@@ -55,6 +55,7 @@ room_segmentation_node:
     visibility_targets: 512  # Number of target stacks the visibility vectors are measured against (see docs).
     visibility_range: 20.0  # Targets farther than this are counted as not visible [m].
     superpixel_size: 0.54  # Edge of the square superpixels that share one visibility vector [m].
+    wall_stack_height: 1.8  # A stack busy from its lowest busy voxel up to at least this height is a wall, not floor: it is no cell of the 2D map even where interior space continues above it (a neighbouring room's higher ceiling) [m]; 0 = off (every stack with interior voxels is a cell).
     w_vis: 0.3  # w_vis of Eq. (2).
     w_eucl: 0.6  # w_eucl of Eq. (2).
     w_pf: 0.1  # w_PF of Eq. (2).

@@ -11,6 +11,7 @@ from room_segmentation.core.visibility import (
     top_free_voxels,
     visibility_distance,
     visibility_vectors,
+    wall_stacks,
 )
 
 
@@ -27,6 +28,35 @@ def test_top_free_voxels():
 def test_top_free_voxels_empty():
     cells, top_z = top_free_voxels(np.zeros((2, 2, 3), dtype=bool))
     assert cells.shape == (0, 2) and top_z.shape == (0,)
+
+
+def _stack(busy_z, interior_z, nz=16):
+    busy = np.zeros(nz, dtype=bool)
+    interior = np.zeros(nz, dtype=bool)
+    busy[list(busy_z)] = True
+    interior[list(interior_z)] = True
+    return busy, interior
+
+
+def test_wall_stacks_are_solid_from_their_floor_up_to_the_height():
+    # 0.2 m voxels; each stack is (busy layers, interior layers)
+    stacks = [
+        (range(0, 14), [14]),             # wall 2.8 m, interior over it: a wall stack
+        (range(0, 9), [9, 10]),           # solid 1.8 m, then interior: a wall stack (>= 1.8)
+        (range(0, 8), [8, 9]),            # solid 1.6 m (a low partition, a shelf): floor
+        ([0, 11, 12], range(1, 11)),      # a door: floor, free, lintel: floor
+        ([0, 4, 15], list(range(1, 4)) + list(range(5, 15))),    # under a table: floor
+        (range(0, 14), []),               # wall without interior: no cell anyway
+        ([], range(0, 10)),               # nothing busy below: not a wall
+        (list(range(0, 12)), [13]),       # solid 2.4 m, one voxel free and not interior,
+    ]                                     # then interior: not one solid run below it
+    busy = np.zeros((len(stacks), 1, 16), dtype=bool)
+    interior = np.zeros_like(busy)
+    for k, (b, i) in enumerate(stacks):
+        busy[k, 0], interior[k, 0] = _stack(b, i)
+    got = wall_stacks(busy, interior, 0.2, 1.8)[:, 0]
+    np.testing.assert_array_equal(got, [True, True, False, False, False, False, False, False])
+    assert not wall_stacks(busy, interior, 0.2, 0.0).any()
 
 
 def flood_fill_pieces(cells, block):

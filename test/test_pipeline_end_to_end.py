@@ -9,6 +9,9 @@ from sklearn.metrics import adjusted_rand_score
 from room_segmentation.core import SegmentationParams, segment_rooms
 from room_segmentation.evaluation.metrics import floor_metrics, rasterize_labels, sample_cell_map
 from room_segmentation.simulation import (
+    Ceiling,
+    Layout,
+    Room,
     ScannerModel,
     office_building,
     place_scanners,
@@ -75,6 +78,31 @@ def test_rooms_that_open_onto_one_another_without_a_corridor():
     assert rooms == 14
     assert errors <= 1
     assert np.mean(iou) >= 85.0
+
+
+@pytest.mark.slow
+def test_the_wall_between_rooms_of_different_heights_is_no_floor():
+    # ceilings 2.8 and 2.9 m: the interior continues over the lower room's ceiling, above the
+    # stacks of its wall faces; the room map must not run over them (it would join the rooms
+    # along the wall)
+    rooms = [Room(np.array([[0, 0], [3, 0], [3, 4], [0, 4]], float), Ceiling(2.8), 'low'),
+             Room(np.array([[3, 0], [8, 0], [8, 4], [3, 4]], float), Ceiling(2.9), 'high')]
+    layout = Layout(rooms, outline=np.array([[0, 0], [8, 0], [8, 4], [0, 4]], float))
+    door = layout.add_door(0, 1, along=0.3)
+    scan = simulate(layout, seed=2, n_points=150_000)
+
+    def cells_on_the_wall(seg):
+        ij = np.argwhere(seg.room_map >= 0)
+        xy = seg.grid.cell_centres_xy(ij)
+        on_line = np.abs(xy[:, 0] - 3.0) < 0.2         # the wall and the voxel on its face
+        return int((on_line & (np.abs(xy[:, 1] - door.centre[1]) > 0.8)).sum())
+
+    seg = segment_rooms(scan.points)
+    assert seg.n_rooms == 2
+    assert cells_on_the_wall(seg) == 0
+    # without the rule the wall's stacks are cells of the map
+    assert cells_on_the_wall(segment_rooms(
+        scan.points, params=SegmentationParams(wall_stack_height=0.0))) >= 10
 
 @pytest.mark.slow
 def test_office_scanned_by_a_robot_lidar_with_a_narrow_field_of_view():

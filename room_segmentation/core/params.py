@@ -125,6 +125,7 @@ _PARAMETER_CONSTRAINTS: dict[str, Interval | Options | Boolean] = {
     'visibility_targets': Interval(int, 1, 100000),
     'visibility_range': Interval(float, 0.0, None, closed_low=False),
     'superpixel_size': Interval(float, 0.0, 10.0, closed_low=False),
+    'wall_stack_height': Interval(float, 0.0, None),
     # 3.3 clustering, Eq. (2)
     'w_vis': Interval(float, 0.0, None),
     'w_eucl': Interval(float, 0.0, None),
@@ -286,6 +287,10 @@ class SegmentationParams:
     """Targets farther than this are counted as not visible [m]."""
     superpixel_size: float = 0.54
     """Edge of the square superpixels that share one visibility vector [m]."""
+    wall_stack_height: float = 1.8
+    """A stack busy from its lowest busy voxel up to at least this height is a wall, not floor:
+    it is no cell of the 2D map even where interior space continues above it (a neighbouring
+    room's higher ceiling) [m]; 0 = off (every stack with interior voxels is a cell)."""
 
     # --- §3.3 clustering, Eq. (2) -----------------------------------------------------------
     w_vis: float = 0.3

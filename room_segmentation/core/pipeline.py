@@ -144,6 +144,10 @@ def segment_rooms(points: np.ndarray, params: SegmentationParams | None = None,
 
     with prof.stage('visibility'):
         cells, top_z = visibility.top_free_voxels(interior_mask, busy)
+        on_wall = visibility.wall_stacks(busy, interior_mask, s, params.wall_stack_height)
+        if on_wall.any():
+            floor = ~on_wall[cells[:, 0], cells[:, 1]]
+            cells, top_z = cells[floor], top_z[floor]
         block = max(1, int(round(params.superpixel_size / s)))
         superpixel = visibility.superpixels(cells, block)
         cell_pf = pf_map[cells[:, 0], cells[:, 1]].astype(np.float64)

@@ -57,6 +57,46 @@ def top_free_voxels(interior: np.ndarray, busy: np.ndarray | None = None
     return cells, top[has]
 
 
+def wall_stacks(busy: np.ndarray, interior: np.ndarray, voxel_size: float,
+                min_height: float) -> np.ndarray:
+    """Stacks that are solid from their lowest busy voxel up to at least ``min_height``.
+
+    The interior of Eq. (1) can continue above a wall: where a room's ceiling is higher than its
+    neighbour's, the free voxels over the lower room's ceiling, in the stacks of its wall faces
+    and of the wall itself, are enclosed too (busy below, the higher room's walls around).
+    Such a stack holds interior voxels, but no floor: nobody stands on a wall. Taken as a cell
+    of the 2D map (§3.2), it joins the rooms on either side of the wall, the growth of §3.3
+    runs along it, and a small room meets its neighbours along its walls as if they were open
+    (docs/evaluation.md, "Buildings never tuned on").
+
+    Parameters
+    ----------
+    busy, interior : (nx, ny, nz) bool ndarray
+    voxel_size : float [m]
+    min_height : float [m]
+        Least height of the solid run from the stack's lowest busy voxel to its lowest interior
+        voxel (a door, 2.0-2.1 m high, has free voxels from the floor up; a wall has none); 0
+        marks no stack.
+
+    Returns
+    -------
+    (nx, ny) bool ndarray
+        True for the wall stacks that hold interior voxels above the wall.
+    """
+    nz = busy.shape[2]
+    has_interior = interior.any(axis=2)
+    if min_height <= 0 or not has_interior.any():
+        return np.zeros(busy.shape[:2], dtype=bool)
+    lowest_busy = np.where(busy.any(axis=2), np.argmax(busy, axis=2), nz)
+    lowest_interior = np.argmax(interior, axis=2)
+    # the solid run starts at the lowest busy voxel and ends at the first voxel that is not
+    # busy; the stack is a wall when that voxel is its lowest interior one
+    gap = ~busy & (np.arange(nz) >= lowest_busy[..., None])
+    run_end = np.argmax(gap, axis=2)
+    solid = has_interior & (lowest_busy < lowest_interior) & (run_end == lowest_interior)
+    return solid & ((run_end - lowest_busy) * voxel_size >= min_height - 1e-9)
+
+
 def superpixels(cells: np.ndarray, block: int) -> np.ndarray:
     """Cut 2D cells into connected pieces that each fit in a ``block`` x ``block`` square.
 
