@@ -10,8 +10,11 @@
   on.
 * ``rose2``: the 4 ROSE2 laser-SLAM maps.
 * ``floor_plans``: 16 seeded simulated buildings of another kind, added after every parameter
-  was set and never tuned on: no corridor, rooms cut from the footprint by recursive partition
-  walls and joined by doors to each other (:mod:`room_segmentation.simulation.floor_plans`).
+  was set: no corridor, rooms cut from the footprint by recursive partition walls and joined by
+  doors to each other (:mod:`room_segmentation.simulation.floor_plans`). Its first run found
+  the defect mended by the wall-stack rule.
+* ``floor_plans_unseen``: the same 16 kinds of plan from other layout seeds, added after that
+  rule and measured once, with no decision taken on it.
 
 Map cases read ``DATA/ipa_room_segmentation/test_maps`` and ``DATA/rose2_luperto/full_maps``
 where DATA is ``--data``, ``$ROOM_SEGMENTATION_DATA`` or ``../shared/data`` next to the
@@ -27,8 +30,8 @@ from typing import Callable
 
 import numpy as np
 
-SUITES = ('synthetic', 'ipa', 'rose2', 'ipa_trashbins', 'floor_plans')
-SIMULATED_SUITES = ('synthetic', 'floor_plans')
+SUITES = ('synthetic', 'ipa', 'rose2', 'ipa_trashbins', 'floor_plans', 'floor_plans_unseen')
+SIMULATED_SUITES = ('synthetic', 'floor_plans', 'floor_plans_unseen')
 """The suites whose scans the simulator draws (their density is ``--points``)."""
 
 IPA_MAPS = (
@@ -167,10 +170,17 @@ FLOOR_PLAN_BUILDINGS: tuple[dict, ...] = (
     dict(clutter='normal', slant_deg=35.0, sloped=True, double_doors=0.5),
 )
 """Keyword arguments of :func:`room_segmentation.simulation.floor_plans.floor_plan_building`,
-one per ``floor_plans`` case (case ``i``'s layout has seed ``FLOOR_PLAN_SEED_BASE + i``)."""
+one per case of the ``floor_plans`` and ``floor_plans_unseen`` suites (case ``i``'s layout has
+seed ``FLOOR_PLAN_SEED_BASES[suite] + i``)."""
 
-FLOOR_PLAN_SEED_BASE = 500
-"""Layout seed of floor-plan case 0 (scan seeds as for every suite: :func:`scan_seed_of`)."""
+FLOOR_PLAN_SEED_BASES = {'floor_plans': 500, 'floor_plans_unseen': 600}
+"""Layout seed of case 0 of each floor-plan suite (scan seeds as for every suite:
+:func:`scan_seed_of`). ``floor_plans_unseen`` holds the same kinds of plan drawn from other
+seeds; it was added after the wall-stack rule that ``floor_plans`` led to, to be a check no
+decision was taken on."""
+
+FLOOR_PLAN_CASE_PREFIX = {'floor_plans': 'floor_plan', 'floor_plans_unseen': 'unseen_plan'}
+"""Case name prefix of each floor-plan suite."""
 
 FLOOR_PLAN_MISSING_SCANNERS = {6: 0.3, 13: 0.3}
 """Floor-plan case index -> fraction of tripods dropped (rooms seen only through doors)."""
@@ -191,9 +201,10 @@ def scan_seed_of(index: int, scan_seed: int) -> int:
     return index + SCAN_SEED_STRIDE * scan_seed
 
 
-def _floor_plan_case(index: int, kwargs: dict, n_points: int, scan_seed: int) -> Case:
-    return Case(f'floor_plan_{index:02d}', 'floor_plans',
-                SyntheticLoader(index, kwargs, n_points, scan_seed, 'floor_plans'),
+def _floor_plan_case(suite: str, index: int, kwargs: dict, n_points: int,
+                     scan_seed: int) -> Case:
+    return Case(f'{FLOOR_PLAN_CASE_PREFIX[suite]}_{index:02d}', suite,
+                SyntheticLoader(index, kwargs, n_points, scan_seed, suite),
                 synthetic_tags(kwargs, index, FLOOR_PLAN_MISSING_SCANNERS))
 
 
@@ -228,8 +239,9 @@ class SyntheticLoader:
         from ..simulation import office_building, simulate
         from ..simulation.floor_plans import floor_plan_building
 
-        if self.kind == 'floor_plans':
-            layout = floor_plan_building(seed=FLOOR_PLAN_SEED_BASE + self.index, **self.kwargs)
+        if self.kind in FLOOR_PLAN_SEED_BASES:
+            layout = floor_plan_building(seed=FLOOR_PLAN_SEED_BASES[self.kind] + self.index,
+                                         **self.kwargs)
             missing = FLOOR_PLAN_MISSING_SCANNERS.get(self.index, 0.0)
         else:
             layout = office_building(seed=self.index, **self.kwargs)
@@ -292,8 +304,8 @@ def build_suite(name: str, data: str | Path | None = None, n_points: int = 300_0
     if name == 'synthetic':
         return [_synthetic_case(i, kw, n_points, scan_seed)
                 for i, kw in enumerate(SYNTHETIC_BUILDINGS)]
-    if name == 'floor_plans':
-        return [_floor_plan_case(i, kw, n_points, scan_seed)
+    if name in FLOOR_PLAN_SEED_BASES:
+        return [_floor_plan_case(name, i, kw, n_points, scan_seed)
                 for i, kw in enumerate(FLOOR_PLAN_BUILDINGS)]
     root = data_root(data)
     if name in IPA_VARIANTS:
