@@ -5,6 +5,11 @@ import pytest
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from room_segmentation.evaluation.suites import (
+    FLOOR_PLAN_BUILDINGS,
+    FLOOR_PLAN_SUITES,
+    build_suite,
+)
 from room_segmentation.simulation import simulate
 from room_segmentation.simulation.floor_plans import floor_plan_building
 from room_segmentation.simulation.geometry import (
@@ -91,17 +96,12 @@ def test_bad_arguments_are_clear_errors():
 
 
 def test_the_unseen_suite_draws_other_plans_of_the_same_kinds():
-    from room_segmentation.evaluation.suites import (
-        FLOOR_PLAN_BUILDINGS,
-        FLOOR_PLAN_SEED_BASES,
-        build_suite,
-    )
     seen, unseen = build_suite('floor_plans'), build_suite('floor_plans_unseen')
     assert len(seen) == len(unseen) == len(FLOOR_PLAN_BUILDINGS)
     assert [c.tags for c in seen] == [c.tags for c in unseen]
     assert unseen[0].name == 'unseen_plan_00' and unseen[0].suite == 'floor_plans_unseen'
-    a = floor_plan_building(seed=FLOOR_PLAN_SEED_BASES['floor_plans'], **FLOOR_PLAN_BUILDINGS[0])
-    b = floor_plan_building(seed=FLOOR_PLAN_SEED_BASES['floor_plans_unseen'],
+    a = floor_plan_building(seed=FLOOR_PLAN_SUITES['floor_plans'][0], **FLOOR_PLAN_BUILDINGS[0])
+    b = floor_plan_building(seed=FLOOR_PLAN_SUITES['floor_plans_unseen'][0],
                             **FLOOR_PLAN_BUILDINGS[0])
     assert len(a.rooms) != len(b.rooms) or not all(
         np.allclose(p.polygon, q.polygon) for p, q in zip(a.rooms, b.rooms)

@@ -60,6 +60,21 @@ def vertical_morphology(busy: np.ndarray, max_run: int = 0) -> np.ndarray:
     return busy & ~central
 
 
+def lowest_layer(mask: np.ndarray) -> np.ndarray:
+    """Layer of the lowest True voxel of each stack.
+
+    Parameters
+    ----------
+    mask : (nx, ny, nz) bool ndarray
+
+    Returns
+    -------
+    (nx, ny) int64 ndarray
+        z index; ``nz`` (above the grid) for a stack with no True voxel.
+    """
+    return np.where(mask.any(axis=2), np.argmax(mask, axis=2), mask.shape[2])
+
+
 def highest_layer(mask: np.ndarray) -> np.ndarray:
     """Layer of the highest True voxel of each stack.
 

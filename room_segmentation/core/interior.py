@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from room_segmentation.core.free_space import longest_runs
+from room_segmentation.core.free_space import longest_runs, lowest_layer
 
 
 def busy_below_above(busy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -97,7 +97,7 @@ def _missing_floor(busy: np.ndarray, min_height: int, reach: int,
     """
     nz = busy.shape[2]
     nonempty = busy.any(axis=2)
-    low = np.where(nonempty, np.argmax(busy, axis=2), nz).astype(np.int32)
+    low = lowest_layer(busy).astype(np.int32)
     lowest_near = ndimage.minimum_filter(low, size=2 * reach + 1, mode='constant', cval=nz)
     if wall is None:
         wall = longest_runs(busy)[0] >= min_height

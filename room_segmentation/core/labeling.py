@@ -8,7 +8,7 @@ from scipy.sparse import csgraph
 from scipy.spatial import cKDTree
 
 from .cells import neighbour_pairs, symmetric_graph
-from .free_space import highest_layer
+from .free_space import highest_layer, lowest_layer
 
 
 def label_stacks(room_map: np.ndarray, interior: np.ndarray) -> np.ndarray:
@@ -56,7 +56,7 @@ def roofed_columns(busy: np.ndarray, voxel_size: float, min_headroom: float,
     """
     nz = busy.shape[2]
     count = busy.sum(axis=2)
-    low = np.where(count > 0, busy.argmax(axis=2), nz)        # empty stacks: no floor ...
+    low = lowest_layer(busy)                                  # empty stacks: no floor ...
     high = np.where(count > 0, highest_layer(busy), -1)       # ... and no roof
     steps = int(round(neighbourhood / voxel_size))
     if steps > 0:

@@ -21,7 +21,7 @@ import numpy as np
 from scipy.sparse import csgraph
 
 from .cells import neighbour_pairs, symmetric_graph
-from .free_space import highest_layer
+from .free_space import highest_layer, lowest_layer
 from .interior import busy_below_above
 
 
@@ -87,8 +87,8 @@ def wall_stacks(busy: np.ndarray, interior: np.ndarray, voxel_size: float,
     has_interior = interior.any(axis=2)
     if min_height <= 0 or not has_interior.any():
         return np.zeros(busy.shape[:2], dtype=bool)
-    lowest_busy = np.where(busy.any(axis=2), np.argmax(busy, axis=2), nz)
-    lowest_interior = np.argmax(interior, axis=2)
+    lowest_busy = lowest_layer(busy)
+    lowest_interior = lowest_layer(interior)
     # the solid run starts at the lowest busy voxel and ends at the first voxel that is not
     # busy; the stack is a wall when that voxel is its lowest interior one
     gap = ~busy & (np.arange(nz) >= lowest_busy[..., None])

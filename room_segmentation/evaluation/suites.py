@@ -171,16 +171,14 @@ FLOOR_PLAN_BUILDINGS: tuple[dict, ...] = (
 )
 """Keyword arguments of :func:`room_segmentation.simulation.floor_plans.floor_plan_building`,
 one per case of the ``floor_plans`` and ``floor_plans_unseen`` suites (case ``i``'s layout has
-seed ``FLOOR_PLAN_SEED_BASES[suite] + i``)."""
+seed ``FLOOR_PLAN_SUITES[suite][0] + i``)."""
 
-FLOOR_PLAN_SEED_BASES = {'floor_plans': 500, 'floor_plans_unseen': 600}
-"""Layout seed of case 0 of each floor-plan suite (scan seeds as for every suite:
-:func:`scan_seed_of`). ``floor_plans_unseen`` holds the same kinds of plan drawn from other
-seeds; it was added after the wall-stack rule that ``floor_plans`` led to, to be a check no
-decision was taken on."""
-
-FLOOR_PLAN_CASE_PREFIX = {'floor_plans': 'floor_plan', 'floor_plans_unseen': 'unseen_plan'}
-"""Case name prefix of each floor-plan suite."""
+FLOOR_PLAN_SUITES = {'floor_plans': (500, 'floor_plan'),
+                     'floor_plans_unseen': (600, 'unseen_plan')}
+"""Floor-plan suite -> (layout seed of its case 0, case name prefix). Scan seeds are drawn as
+for every suite (:func:`scan_seed_of`). ``floor_plans_unseen`` holds the same kinds of plan
+from other seeds; it was added after the wall-stack rule that ``floor_plans`` led to, to be a
+check no decision was taken on."""
 
 FLOOR_PLAN_MISSING_SCANNERS = {6: 0.3, 13: 0.3}
 """Floor-plan case index -> fraction of tripods dropped (rooms seen only through doors)."""
@@ -203,7 +201,7 @@ def scan_seed_of(index: int, scan_seed: int) -> int:
 
 def _floor_plan_case(suite: str, index: int, kwargs: dict, n_points: int,
                      scan_seed: int) -> Case:
-    return Case(f'{FLOOR_PLAN_CASE_PREFIX[suite]}_{index:02d}', suite,
+    return Case(f'{FLOOR_PLAN_SUITES[suite][1]}_{index:02d}', suite,
                 SyntheticLoader(index, kwargs, n_points, scan_seed, suite),
                 synthetic_tags(kwargs, index, FLOOR_PLAN_MISSING_SCANNERS))
 
@@ -239,8 +237,8 @@ class SyntheticLoader:
         from ..simulation import office_building, simulate
         from ..simulation.floor_plans import floor_plan_building
 
-        if self.kind in FLOOR_PLAN_SEED_BASES:
-            layout = floor_plan_building(seed=FLOOR_PLAN_SEED_BASES[self.kind] + self.index,
+        if self.kind in FLOOR_PLAN_SUITES:
+            layout = floor_plan_building(seed=FLOOR_PLAN_SUITES[self.kind][0] + self.index,
                                          **self.kwargs)
             missing = FLOOR_PLAN_MISSING_SCANNERS.get(self.index, 0.0)
         else:
@@ -304,7 +302,7 @@ def build_suite(name: str, data: str | Path | None = None, n_points: int = 300_0
     if name == 'synthetic':
         return [_synthetic_case(i, kw, n_points, scan_seed)
                 for i, kw in enumerate(SYNTHETIC_BUILDINGS)]
-    if name in FLOOR_PLAN_SEED_BASES:
+    if name in FLOOR_PLAN_SUITES:
         return [_floor_plan_case(name, i, kw, n_points, scan_seed)
                 for i, kw in enumerate(FLOOR_PLAN_BUILDINGS)]
     root = data_root(data)

@@ -76,8 +76,10 @@ def floor_plan_building(seed: int = 0, width: tuple[float, float] = (11.0, 16.0)
     parts = _partition(outline, rng, room_area, min_side, np.deg2rad(slant_deg))
     rooms = [Room(p, room_ceiling(p, rng, sloped), f'room {k}') for k, p in enumerate(parts)]
     layout = Layout(rooms, outline=outline, wall_thickness=wall_thickness, yaw_deg=yaw_deg)
-    for a, b in _door_pairs(parts, rng, extra_doors, min_wall=2.0 * (DOUBLE_DOOR_WIDTH / 2
-                                                                     + wall_thickness) + 0.1):
+    # a shared wall that takes the widest door: Layout.add_door keeps half the door and a wall
+    # thickness free at either end
+    min_wall = 2.0 * (DOUBLE_DOOR_WIDTH / 2 + wall_thickness) + 0.1
+    for a, b in _door_pairs(parts, rng, extra_doors, min_wall):
         door = DOUBLE_DOOR_WIDTH if rng.random() < double_doors else DOOR_WIDTH
         layout.add_door(a, b, along=rng.uniform(0.1, 0.9), width=door)
     add_windows(layout, rng, range(len(rooms)))
